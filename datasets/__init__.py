@@ -1,0 +1,1 @@
+"""semgrasp.datasets: the data model, one reader/writer per format, splits, augmentation."""

@@ -1,0 +1,1 @@
+"""semgrasp.eval: segmentation, grasp and detection metrics, benchmarks, reports, CI scoring."""

@@ -1,0 +1,1 @@
+"""semgrasp.models: segmentation, grasp and detection networks, registered by name."""

@@ -1,0 +1,65 @@
+import os
+
+import pytest
+
+from semgrasp.errors import DataError
+from semgrasp.paths import resolve_data_path
+
+
+def test_relative_path_inside_root(tmp_path):
+    (tmp_path / "images").mkdir()
+    got = resolve_data_path("images/a.jpg", base=tmp_path)
+    assert got == (tmp_path / "images" / "a.jpg").resolve()
+
+
+def test_windows_separators(tmp_path):
+    got = resolve_data_path("images\\sub\\ä.jpg", base=tmp_path)
+    assert got == (tmp_path / "images" / "sub" / "ä.jpg").resolve()
+
+
+def test_parent_reference_allowed_while_inside_root(tmp_path):
+    base = tmp_path / "annotations"
+    base.mkdir()
+    got = resolve_data_path("..\\images\\a.jpg", base=base, root=tmp_path)
+    assert got == (tmp_path / "images" / "a.jpg").resolve()
+
+
+@pytest.mark.parametrize("reference", ["../secret.txt", "..\\..\\etc\\passwd", "a/../../x"])
+def test_escape_is_refused(tmp_path, reference):
+    root = tmp_path / "data"
+    root.mkdir()
+    with pytest.raises(DataError, match="escapes the dataset root") as info:
+        resolve_data_path(reference, base=root, file=root / "a.json", field="imagePath")
+    assert info.value.file == str(root / "a.json")
+    assert info.value.field == "imagePath"
+
+
+@pytest.mark.parametrize("reference", ["/etc/passwd", "C:\\Users\\x.jpg", "c:/x.jpg"])
+def test_absolute_is_refused(tmp_path, reference):
+    with pytest.raises(DataError, match="absolute path"):
+        resolve_data_path(reference, base=tmp_path)
+
+
+def test_symlink_escape_is_refused(tmp_path):
+    root = tmp_path / "data"
+    root.mkdir()
+    outside = tmp_path / "outside.jpg"
+    outside.write_bytes(b"x")
+    os.symlink(outside, root / "link.jpg")
+    with pytest.raises(DataError, match="escapes"):
+        resolve_data_path("link.jpg", base=root)
+
+
+def test_escape_allowed_on_request(tmp_path):
+    root = tmp_path / "data"
+    root.mkdir()
+    got = resolve_data_path("../other/a.jpg", base=root, allow_escape=True)
+    assert got == (tmp_path / "other" / "a.jpg").resolve()
+    assert resolve_data_path("/etc/hosts", base=root, allow_escape=True) == __import__(
+        "pathlib"
+    ).Path(os.path.realpath("/etc/hosts"))
+
+
+def test_empty_path(tmp_path):
+    with pytest.raises(DataError, match="empty path"):
+        resolve_data_path("  ", base=tmp_path)

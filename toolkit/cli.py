@@ -1,0 +1,112 @@
+"""The `semgrasp` command line.
+
+Subcommands are listed here by name and imported only when run, so ``semgrasp --help`` is fast
+and works even when torch or SAPIEN cannot be imported. Each command module defines
+``configure(parser)`` (add its arguments) and ``run(args) -> int`` (its exit code). Two-word
+names (``bench convert``) form groups.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+from semgrasp import __version__
+from semgrasp.errors import SemgraspError
+
+
+@dataclass(frozen=True)
+class Command:
+    name: str
+    module: str
+    summary: str
+
+
+COMMANDS: tuple[Command, ...] = (
+    Command(
+        "doctor",
+        "semgrasp.commands.doctor",
+        "check the installation: versions, device, OpenCV, Vulkan driver, a render probe",
+    ),
+)
+
+GROUPS: dict[str, str] = {
+    "bench": "speed and throughput benchmarks, written as JSON records",
+    "eval": "score models or prediction files",
+    "train": "train a model with the shared engine",
+}
+
+
+def _top_level_names() -> dict[str, str]:
+    names: dict[str, str] = {}
+    for command in COMMANDS:
+        head = command.name.split()[0]
+        names.setdefault(
+            head, GROUPS.get(head, command.summary) if " " in command.name else command.summary
+        )
+    return names
+
+
+def _top_level_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="semgrasp",
+        description="Dataset and evaluation toolkit for task-oriented robotic grasping.",
+        epilog="Run 'semgrasp COMMAND --help' for a command's options.",
+    )
+    parser.add_argument("--version", action="version", version=f"semgrasp {__version__}")
+    sub = parser.add_subparsers(title="commands", metavar="COMMAND")
+    for name, summary in _top_level_names().items():
+        sub.add_parser(name, help=summary, add_help=False)
+    return parser
+
+
+def _group_parser(group: str) -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog=f"semgrasp {group}", description=GROUPS.get(group))
+    sub = parser.add_subparsers(title="commands", metavar="COMMAND")
+    for command in COMMANDS:
+        if command.name.split()[0] == group and " " in command.name:
+            sub.add_parser(command.name.split(maxsplit=1)[1], help=command.summary, add_help=False)
+    return parser
+
+
+def _find(argv: Sequence[str]) -> tuple[Command | None, list[str]]:
+    by_name = {command.name: command for command in COMMANDS}
+    if len(argv) >= 2 and f"{argv[0]} {argv[1]}" in by_name:
+        return by_name[f"{argv[0]} {argv[1]}"], list(argv[2:])
+    if argv and argv[0] in by_name:
+        return by_name[argv[0]], list(argv[1:])
+    return None, list(argv)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    command, rest = _find(argv)
+    if command is None:
+        if argv and argv[0] in GROUPS:
+            parser = _group_parser(argv[0])
+            if len(argv) > 1 and not argv[1].startswith("-"):
+                parser.error(f"unknown command {argv[1]!r}")
+            parser.print_help()
+            return 0 if len(argv) > 1 else 2
+        parser = _top_level_parser()
+        parser.parse_args(argv or ["--help"])  # prints help or an "invalid choice" error
+        return 2
+    module = importlib.import_module(command.module)
+    parser = argparse.ArgumentParser(prog=f"semgrasp {command.name}", description=command.summary)
+    module.configure(parser)
+    args = parser.parse_args(rest)
+    try:
+        return int(module.run(args) or 0)
+    except SemgraspError as error:
+        print(f"semgrasp {command.name}: error: {error}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print(f"semgrasp {command.name}: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())
