@@ -1,0 +1,393 @@
+"""The conversion engine: any registered reader piped into any registered writer.
+
+Format-agnostic: it knows only the `Reader` / `Writer` contract of `semgrasp.datasets.formats`.
+
+* Parallel: ``workers`` processes each read one item, write its files and then its *part*
+  (what the aggregate files need) into the journal; at the end the main process lets the
+  writer write its aggregate files from all parts.
+* Atomic: every file is written through `semgrasp.atomic`; a sample counts as converted only
+  once its part is in the journal (``DEST/.semgrasp-convert/parts/``), which happens after all
+  its files are in place.
+* Resumable: after a kill, ``resume=True`` removes stale temporary files, keeps the samples
+  the journal lists and converts the rest; the result equals an uninterrupted run (writers
+  are deterministic, aggregate files are written once from all parts in item order). The
+  journal is deleted when the conversion finishes.
+* Safe: a non-empty destination is refused unless ``overwrite`` (its contents are deleted) or
+  ``resume``; a destination that is, holds or lies inside the source is refused.
+* Honest: a bad item is skipped with its reason (or, with ``strict``, stops the run before the
+  aggregate files are written; fix it and resume); warnings and the contents the target format
+  cannot hold are reported in the `ConvertSummary`.
+"""
+
+from __future__ import annotations
+
+import json
+import multiprocessing
+import os
+import shutil
+import sys
+import time
+from collections.abc import Callable, Iterable, Iterator
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+from semgrasp.atomic import atomic_write_json, remove_stale_temporaries
+from semgrasp.datasets.formats import (
+    Reader,
+    Writer,
+    get_format,
+    lost_information,
+    reader_class,
+    writer_class,
+)
+from semgrasp.errors import DataError, SemgraspError
+
+JOURNAL = ".semgrasp-convert"
+Progress = Callable[[int, int], None]
+
+
+@dataclass
+class Skipped:
+    """An item that was not converted, and why."""
+
+    item: str
+    reason: str
+
+
+@dataclass
+class ConvertSummary:
+    """What a conversion did. `converted` counts samples done in this run, `resumed` those
+    an earlier, interrupted run had done; `files` are the writer's aggregate files."""
+
+    source: str
+    dest: str
+    from_format: str
+    to_format: str
+    total: int = 0
+    converted: int = 0
+    resumed: int = 0
+    skipped: list[Skipped] = field(default_factory=list)
+    warnings: list[str] = field(default_factory=list)
+    lost: list[str] = field(default_factory=list)
+    class_names: list[str] = field(default_factory=list)
+    files: list[str] = field(default_factory=list)
+    workers: int = 1
+    stopped: bool = False
+    seconds: float = 0.0
+
+    def to_json(self) -> dict[str, Any]:
+        return asdict(self)
+
+
+# -- running one function over many items, in order, in worker processes -----------------
+
+_STATE: dict[str, Any] = {}
+
+
+def _initialise(state: dict[str, Any]) -> None:
+    _STATE.clear()
+    _STATE.update(state)
+
+
+def _context(spawn: bool = False) -> multiprocessing.context.BaseContext:
+    # fork: workers inherit the prepared reader / writer without pickling; elsewhere spawn.
+    # `spawn` forces fresh processes, for work (SAPIEN rendering) that must not inherit a
+    # parent's threads or driver state.
+    method = "fork" if sys.platform.startswith("linux") and not spawn else "spawn"
+    return multiprocessing.get_context(method)
+
+
+def parallel_map(
+    function: Callable[[Any], Any],
+    items: list[Any],
+    *,
+    workers: int,
+    state: dict[str, Any],
+    spawn: bool = False,
+) -> Iterator[Any]:
+    """Yield ``function(item)`` for every item, in order, using `workers` processes.
+
+    With `spawn`, the workers are fresh processes (`function` and `state` must pickle).
+
+    `function` reads shared objects (reader, writer) from the module-level state, set to
+    `state` in every worker (and in this process when ``workers == 1``). The worker processes
+    start when this is called (before the caller starts threads such as a progress bar);
+    closing the returned generator stops them.
+    """
+    if workers <= 1 or len(items) <= 1:
+        _initialise(state)
+        return (function(item) for item in items)
+    return _PoolResults(function, items, workers, state, spawn)
+
+
+class _PoolResults:
+    """The in-order results of a worker pool; `close()` (or exhaustion) stops the workers."""
+
+    def __init__(
+        self,
+        function: Callable[[Any], Any],
+        items: list[Any],
+        workers: int,
+        state: dict,
+        spawn: bool = False,
+    ) -> None:
+        self._pool = _context(spawn).Pool(workers, initializer=_initialise, initargs=(state,))
+        chunk = max(1, min(8, len(items) // (workers * 8)))
+        self._results = self._pool.imap(function, items, chunksize=chunk)
+
+    def __iter__(self) -> Iterator[Any]:
+        return self
+
+    def __next__(self) -> Any:
+        try:
+            return next(self._results)
+        except BaseException:
+            self.close()
+            raise
+
+    def close(self) -> None:
+        self._pool.terminate()
+        self._pool.join()
+
+
+def _describe(error: BaseException) -> str:
+    if isinstance(error, DataError):
+        return str(error)
+    return f"{type(error).__name__}: {error}"
+
+
+def _convert_one(item: str) -> tuple[str, dict[str, Any] | None, str | None, list[str]]:
+    """(item, part or None, skip reason or None, warnings) for one item."""
+    reader: Reader = _STATE["reader"]
+    writer: Writer = _STATE["writer"]
+    sample = None
+    try:
+        sample = reader.read(item)
+        sample.validate()
+        part = writer.write(sample)
+        record = {"item": item, "part": part}
+        atomic_write_json(_STATE["journal"] / f"{reader.stem(item)}.json", record, indent=None)
+    except Exception as error:  # one bad item must not stop the others
+        warnings = [str(w) for w in sample.warnings] if sample is not None else []
+        return item, None, _describe(error), warnings
+    return item, part, None, [str(w) for w in sample.warnings]
+
+
+# -- the destination and its journal ----------------------------------------------------
+
+
+def _inside(path: Path, folder: Path) -> bool:
+    return path == folder or folder in path.parents
+
+
+def _check_overlap(source: Path, dest: Path) -> None:
+    src, dst = source.resolve(), dest.resolve()
+    if _inside(src, dst):
+        raise SemgraspError(f"the destination {dest} is or contains the source {source}")
+    if src.is_dir() and _inside(dst, src):
+        raise SemgraspError(
+            f"the destination {dest} lies inside the source {source}; its outputs would be "
+            "read as input: choose a folder outside it"
+        )
+
+
+def _job(
+    source: Path,
+    from_format: str,
+    to_format: str,
+    labels: Path | None,
+    read_options: dict[str, Any],
+    write_options: dict[str, Any],
+    class_names: list[str],
+    items: list[str],
+) -> dict[str, Any]:
+    return json.loads(
+        json.dumps(
+            {
+                "from": from_format,
+                "to": to_format,
+                "source": str(source.resolve()),
+                "labels": None if labels is None else str(Path(labels).resolve()),
+                "read_options": read_options,
+                "write_options": write_options,
+                "class_names": class_names,
+                "items": items,
+            },
+            default=str,
+        )
+    )
+
+
+def _prepare_dest(dest: Path, job: dict[str, Any], *, overwrite: bool, resume: bool) -> dict:
+    """Make `dest` ready; returns the parts already done ({stem: (item, part)})."""
+    journal = dest / JOURNAL
+    occupied = dest.exists() and any(dest.iterdir())
+    if dest.exists() and not dest.is_dir():
+        raise SemgraspError(f"the destination {dest} is a file, not a folder")
+    done: dict[str, tuple[str, dict[str, Any]]] = {}
+    if occupied and resume:
+        job_file = journal / "job.json"
+        if not job_file.is_file():
+            raise SemgraspError(
+                f"{dest} holds no interrupted conversion to resume (no {JOURNAL}/job.json; it "
+                "finished or was not made by semgrasp convert); use --overwrite to replace it"
+            )
+        previous = json.loads(job_file.read_text(encoding="utf-8"))
+        changed = sorted(key for key in job if previous.get(key) != job[key])
+        if changed:
+            raise SemgraspError(
+                f"cannot resume {dest}: the interrupted run differs in {', '.join(changed)}; "
+                "use the same arguments, or --overwrite to start again"
+            )
+        remove_stale_temporaries(dest)
+        for part_file in sorted((journal / "parts").glob("*.json")):
+            try:
+                record = json.loads(part_file.read_text(encoding="utf-8"))
+                done[part_file.stem] = (record["item"], record["part"])
+            except (OSError, ValueError, KeyError):
+                part_file.unlink()  # unreadable: that sample is converted again
+        return done
+    if occupied and not overwrite:
+        raise SemgraspError(
+            f"the destination {dest} is not empty; pass --overwrite to replace its contents "
+            "or --resume to continue an interrupted conversion"
+        )
+    if occupied:
+        for child in dest.iterdir():
+            if child.is_dir() and not child.is_symlink():
+                shutil.rmtree(child)
+            else:
+                child.unlink()
+    (journal / "parts").mkdir(parents=True, exist_ok=True)
+    atomic_write_json(journal / "job.json", job)
+    return done
+
+
+def convert(
+    source: str | os.PathLike[str],
+    dest: str | os.PathLike[str],
+    *,
+    from_format: str,
+    to_format: str,
+    labels: str | os.PathLike[str] | None = None,
+    workers: int = 1,
+    strict: bool = False,
+    overwrite: bool = False,
+    resume: bool = False,
+    read_options: dict[str, Any] | None = None,
+    write_options: dict[str, Any] | None = None,
+    max_pixels: int | None = None,
+    allow_outside_root: bool = False,
+    progress: Progress | None = None,
+    wrap_reader: Callable[[Reader], Reader] | None = None,
+    job_extra: dict[str, Any] | None = None,
+) -> ConvertSummary:
+    """Convert the dataset at `source` (format `from_format`) into `dest` (`to_format`).
+
+    Options are those of the reader and writer classes (``OPTIONS``); see the module
+    docstring for the guarantees. `wrap_reader` replaces the reader by one built on it (the
+    augmentation reader of `semgrasp augment`); `job_extra` describes that wrapping, so that
+    ``--resume`` refuses a run made with other settings. Raises `SemgraspError` for unusable
+    arguments; bad items are skipped (listed in the summary) unless `strict`.
+    """
+    if overwrite and resume:
+        raise SemgraspError("--overwrite and --resume exclude each other")
+    started = time.perf_counter()
+    source, dest = Path(source), Path(dest)
+    for name in (from_format, to_format):
+        get_format(name)  # an unknown name fails here, listing the known ones
+    if not source.exists():
+        raise SemgraspError(f"the source {source} does not exist")
+    _check_overlap(source, dest)
+    read_options, write_options = dict(read_options or {}), dict(write_options or {})
+    reader = reader_class(from_format)(
+        source,
+        labels=labels,
+        max_pixels=max_pixels,
+        allow_outside_root=allow_outside_root,
+        **read_options,
+    )
+    if wrap_reader is not None:
+        reader = wrap_reader(reader)
+    items = reader.items()
+    class_names = reader.class_names()
+    writer = writer_class(to_format)(dest, class_names, max_pixels=max_pixels, **write_options)
+    summary = ConvertSummary(
+        str(source),
+        str(dest),
+        from_format,
+        to_format,
+        total=len(items),
+        lost=lost_information(from_format, to_format),
+        class_names=list(class_names),
+        workers=max(1, workers),
+    )
+    job = _job(
+        source, from_format, to_format, labels, read_options, write_options, class_names, items
+    )
+    if job_extra:
+        job["extra"] = json.loads(json.dumps(job_extra, default=str))
+    done = _prepare_dest(dest, job, overwrite=overwrite, resume=resume)
+    writer.prepare()
+    journal = dest / JOURNAL / "parts"
+
+    stem_of: dict[str, str] = {}
+    first_item: dict[str, str] = {}
+    todo: list[str] = []
+    for item in items:
+        stem = reader.stem(item)
+        if stem in first_item:
+            summary.skipped.append(
+                Skipped(item, f"duplicate stem {stem!r} (also {first_item[stem]}); not converted")
+            )
+            continue
+        first_item[stem] = item
+        stem_of[item] = stem
+        if stem in done and done[stem][0] == item:
+            summary.resumed += 1
+        else:
+            todo.append(item)
+    state = {"reader": reader, "writer": writer, "journal": journal}
+    results = parallel_map(_convert_one, todo, workers=workers, state=state)
+    try:
+        if progress:
+            progress(summary.resumed, len(stem_of))
+        for item, part, reason, warnings in results:
+            summary.warnings.extend(warnings)
+            if reason is not None:
+                summary.skipped.append(Skipped(item, reason))
+                if strict:
+                    summary.stopped = True
+                    break
+            else:
+                done[stem_of[item]] = (item, part)
+                summary.converted += 1
+            if progress:
+                progress(summary.resumed + summary.converted, len(stem_of))
+    finally:
+        results.close()
+    if not summary.stopped:
+        parts = [(stem_of[i], done[stem_of[i]][1]) for i in items if stem_of.get(i) in done]
+        summary.files = [str(path) for path in writer.finish(parts)]
+        shutil.rmtree(dest / JOURNAL, ignore_errors=True)
+    summary.seconds = time.perf_counter() - started
+    return summary
+
+
+def iter_samples(
+    reader: Reader, function: Callable[[Any], Any], items: Iterable[str], *, workers: int = 1
+) -> Iterator[Any]:
+    """Run `function(item)` (which reads `_STATE["reader"]`) over `items` in order, in
+    `workers` processes: the shared engine of ``check`` and ``stats``."""
+    return parallel_map(function, list(items), workers=workers, state={"reader": reader})
+
+
+def reader_state() -> Reader:
+    """The reader inside a function run by `iter_samples`."""
+    return _STATE["reader"]
+
+
+def worker_state() -> dict[str, Any]:
+    """The `state` mapping given to `parallel_map`, inside the function it runs."""
+    return _STATE

@@ -1,0 +1,147 @@
+"""The conversion benchmark behind ``semgrasp bench convert``.
+
+A LabelMe dataset is built from the real labelme examples in the shared fixtures (semantic,
+instance, primitives and the tutorial with embedded ``imageData``), repeated under new stems
+until it holds at least `images` images. It is converted to VOC with 1 and with 2 worker
+processes (the whole `convert` call is timed: listing, the label scan, worker start-up,
+writing, the aggregate files), and, in the same run, the *baseline* is timed: decoding every
+source image and encoding every output (the JPEG and the two label PNGs, written to files) in
+one process, with no rasterisation or bookkeeping. Each is run `repeats` times, alternating.
+The headline numbers use the best run of each (as `timeit` advises: other processes on a
+shared machine only ever add time); medians are recorded too. Targets: conversion (1 worker)
+≤ 1.5 × baseline; 2 workers ≥ 1.7 × 1 worker.
+"""
+
+from __future__ import annotations
+
+import base64
+import json
+import os
+import shutil
+import statistics
+import tempfile
+import time
+from pathlib import Path
+from typing import Any
+
+LABELME_EXAMPLES = ("semantic/data_annotated", "instance/data_annotated", "primitives", "tutorial")
+TARGET_COST = 1.5
+TARGET_SPEEDUP = 1.7
+
+
+def build_dataset(fixtures: Path, dest: Path, images: int) -> int:
+    """Copy the labelme examples under `fixtures` into `dest` until ≥ `images`; returns count."""
+    sources = []
+    for folder in LABELME_EXAMPLES:
+        example = folder.split("/")[0]
+        sources.extend((example, p) for p in sorted((fixtures / "labelme" / folder).glob("*.json")))
+    if not sources:
+        raise FileNotFoundError(f"no labelme examples under {fixtures / 'labelme'}")
+    dest.mkdir(parents=True, exist_ok=True)
+    count = 0
+    copy = 0
+    while count < images:
+        for example, json_file in sources:
+            data = json.loads(json_file.read_text(encoding="utf-8"))
+            stem = f"r{copy:03d}_{example}_{json_file.stem}"
+            if not data.get("imageData"):
+                image = json_file.parent / data["imagePath"]
+                target = dest / f"{stem}{image.suffix}"
+                shutil.copyfile(image, target)
+                data["imagePath"] = target.name
+            (dest / f"{stem}.json").write_text(json.dumps(data), encoding="utf-8")
+            count += 1
+        copy += 1
+    return count
+
+
+def _baseline(source: Path, converted: Path, scratch: Path) -> float:
+    """Seconds to decode every source image and encode every output of the conversion."""
+    import numpy as np
+    from PIL import Image
+
+    from semgrasp.datasets.voc import write_palette_png
+    from semgrasp.image_io import read_image, write_image
+
+    jobs = []
+    for json_file in sorted(source.glob("*.json")):
+        data = json.loads(json_file.read_text(encoding="utf-8"))
+        stem = json_file.stem
+        maps = [
+            np.asarray(Image.open(converted / folder / f"{stem}.png"))
+            for folder in ("SegmentationClass", "SegmentationObject")
+        ]
+        jobs.append((json_file, data, maps))
+    scratch.mkdir(parents=True, exist_ok=True)
+    started = time.perf_counter()
+    for json_file, data, maps in jobs:
+        encoded = data.get("imageData")
+        if encoded:
+            image = read_image(base64.b64decode(encoded))
+        else:
+            image = read_image(json_file.parent / data["imagePath"])
+        write_image(scratch / f"{json_file.stem}.jpg", image)
+        for index, label in enumerate(maps):
+            write_palette_png(scratch / f"{json_file.stem}_{index}.png", label)
+    return time.perf_counter() - started
+
+
+def run_benchmark(
+    fixtures: Path, *, images: int = 240, repeats: int = 3, workers: tuple[int, ...] = (1, 2)
+) -> dict[str, Any]:
+    """Run the benchmark (see the module docstring); returns the record's fields."""
+    from semgrasp.datasets.convert import convert
+
+    load_before = os.getloadavg() if hasattr(os, "getloadavg") else None
+    with tempfile.TemporaryDirectory(prefix="semgrasp-bench-convert-") as folder:
+        root = Path(folder)
+        source = root / "labelme"
+        count = build_dataset(fixtures, source, images)
+        timings: dict[str, list[float]] = {f"workers_{n}": [] for n in workers}
+        timings["baseline"] = []
+        skipped = 0
+        for repeat in range(repeats):
+            for n in workers:
+                out = root / f"voc_{n}_{repeat}"
+                summary = convert(source, out, from_format="labelme", to_format="voc", workers=n)
+                skipped += len(summary.skipped)
+                timings[f"workers_{n}"].append(summary.seconds)
+            timings["baseline"].append(
+                _baseline(source, root / f"voc_{workers[0]}_{repeat}", root / f"base_{repeat}")
+            )
+            for n in workers:
+                shutil.rmtree(root / f"voc_{n}_{repeat}")
+            shutil.rmtree(root / f"base_{repeat}")
+    median = {key: statistics.median(values) for key, values in timings.items()}
+    best = {key: min(values) for key, values in timings.items()}
+    results: dict[str, Any] = {
+        "images": count,
+        "repeats": repeats,
+        "skipped": skipped,
+        "seconds": timings,
+        "median_seconds": median,
+        "best_seconds": best,
+        "images_per_second": {key: count / value for key, value in best.items()},
+        "images_per_second_median": {key: count / value for key, value in median.items()},
+    }
+    for name, seconds in (("", best), ("_median", median)):
+        one = seconds[f"workers_{workers[0]}"]
+        results[f"cost_vs_baseline{name}"] = one / seconds["baseline"]
+        if len(workers) > 1:
+            results[f"speedup{name}"] = {
+                f"workers_{n}": one / seconds[f"workers_{n}"] for n in workers[1:]
+            }
+    results["target_cost_vs_baseline"] = TARGET_COST
+    results["target_speedup"] = TARGET_SPEEDUP
+    results["meets_targets"] = bool(
+        results["cost_vs_baseline"] <= TARGET_COST
+        and all(value >= TARGET_SPEEDUP for value in results.get("speedup", {}).values())
+    )
+    results["load_average_before"] = list(load_before) if load_before else None
+    results["load_average_after"] = list(os.getloadavg()) if hasattr(os, "getloadavg") else None
+    results["notes"] = (
+        "conversion = semgrasp convert --from labelme --to voc, whole call timed; baseline = "
+        "decode each source image + encode its JPEG and two label PNGs, one process. JPEG "
+        "sources without EXIF rotation are copied byte for byte after a validating decode."
+    )
+    return results
