@@ -1,0 +1,154 @@
+"""The grasp rectangle metric ("Jaccard index" metric) used by every grasp paper.
+
+A predicted grasp is correct for an image when, for at least one ground-truth rectangle of the
+image, both hold:
+
+* the angle differs by **less than** `angle_threshold_deg` (30°) modulo 180°
+  (``semgrasp.geometry.angle_diff``: +89° vs −89° is 2°);
+* the exact polygon IoU is **greater than** `iou_threshold` (0.25), computed on the full
+  rectangles even where they leave the image (``semgrasp.geometry.grasp_iou``).
+
+Only the `top_k` predictions with the highest scores are tried (top-1 by default; ties keep
+the given order); an image is correct when any of them is. With ``rule="cornell"`` the overlap
+is the original Cornell scorer's ``area(pred ∩ gt) / area(pred)`` and must exceed
+`overlap_threshold` (0.5) instead of the IoU test. Images without ground truth cannot be scored
+and are counted apart (``skipped``), never as correct or wrong; images without predictions are
+wrong.
+
+Usage follows pycocotools' COCOeval split: `update` per image accumulates, `compute` returns
+the results, `record` makes the JSON record.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from semgrasp.errors import DataError
+from semgrasp.geometry import angle_diff, grasp_array, grasp_iou, grasp_overlap_over_a
+
+RULES = ("iou", "cornell")
+
+
+class RectangleMetric:
+    """Accumulates per-image correctness under the rectangle metric (module docstring).
+
+    Parameters: `angle_threshold_deg` (degrees, strict ``<``), `iou_threshold` (strict ``>``),
+    `top_k` (predictions tried per image), `rule` (``"iou"`` or ``"cornell"``) and
+    `overlap_threshold` (strict ``>``, the Cornell rule's).
+    """
+
+    def __init__(
+        self,
+        angle_threshold_deg: float = 30.0,
+        iou_threshold: float = 0.25,
+        top_k: int = 1,
+        *,
+        rule: str = "iou",
+        overlap_threshold: float = 0.5,
+    ) -> None:
+        if rule not in RULES:
+            raise DataError(None, "rule", f"must be one of {', '.join(RULES)}, got {rule!r}")
+        if top_k < 1:
+            raise DataError(None, "top_k", f"must be at least 1, got {top_k}")
+        self.angle_threshold_deg = float(angle_threshold_deg)
+        self.iou_threshold = float(iou_threshold)
+        self.top_k = int(top_k)
+        self.rule = rule
+        self.overlap_threshold = float(overlap_threshold)
+        self.reset()
+
+    def reset(self) -> None:
+        self.image_ids: list[Any] = []
+        self.correct: list[bool] = []
+        self.best_iou: list[float] = []
+        self.skipped: list[Any] = []
+
+    def update(
+        self,
+        pred: np.ndarray,
+        scores: np.ndarray | None,
+        gt: np.ndarray,
+        *,
+        image_id: Any = None,
+    ) -> bool | None:
+        """Score one image: `pred` (N, 5), `scores` (N,) (None = already in rank order), `gt`
+        (M, 5), all in the grasp convention (pixels, radians). Returns the image's correctness,
+        or None when it has no ground truth (then it is counted in ``skipped``)."""
+        pred, gt = grasp_array(pred, "pred"), grasp_array(gt, "gt")
+        image_id = len(self.image_ids) + len(self.skipped) if image_id is None else image_id
+        if not len(gt):
+            self.skipped.append(image_id)
+            return None
+        if scores is not None:
+            scores = np.asarray(scores, dtype=np.float64).reshape(-1)
+            if scores.shape[0] != pred.shape[0]:
+                raise DataError(
+                    None, "scores", f"{scores.shape[0]} scores for {pred.shape[0]} predictions"
+                )
+            pred = pred[np.argsort(-scores, kind="stable")]
+        pred = pred[: self.top_k]
+        correct, best = False, 0.0
+        if len(pred):
+            angle_ok = angle_diff(pred[:, None, 2], gt[None, :, 2]) < math.radians(
+                self.angle_threshold_deg
+            )
+            iou = grasp_iou(pred, gt)
+            if self.rule == "iou":
+                hit = angle_ok & (iou > self.iou_threshold)
+            else:
+                hit = angle_ok & (grasp_overlap_over_a(pred, gt) > self.overlap_threshold)
+            correct = bool(hit.any())
+            best = float(np.where(angle_ok, iou, 0.0).max())
+        self.image_ids.append(image_id)
+        self.correct.append(correct)
+        self.best_iou.append(best)
+        return correct
+
+    def compute(self) -> dict[str, Any]:
+        """Results so far.
+
+        ``accuracy`` (correct / n; NaN when n is 0), ``n`` (images scored), ``correct`` (count),
+        ``per_image`` ({image_id: bool}), ``best_iou`` ({image_id: the highest IoU of a top-k
+        prediction with a ground truth whose angle matches, 0 if none}), ``mean_best_iou``,
+        ``skipped`` (ids of images without ground truth) and the settings used.
+        """
+        n = len(self.correct)
+        hits = int(sum(self.correct))
+        return {
+            "accuracy": hits / n if n else float("nan"),
+            "n": n,
+            "correct": hits,
+            "per_image": dict(zip(self.image_ids, self.correct, strict=True)),
+            "best_iou": dict(zip(self.image_ids, self.best_iou, strict=True)),
+            "mean_best_iou": float(np.mean(self.best_iou)) if n else float("nan"),
+            "skipped": list(self.skipped),
+            "settings": self.settings(),
+        }
+
+    def settings(self) -> dict[str, Any]:
+        return {
+            "angle_threshold_deg": self.angle_threshold_deg,
+            "iou_threshold": self.iou_threshold,
+            "top_k": self.top_k,
+            "rule": self.rule,
+            "overlap_threshold": self.overlap_threshold,
+        }
+
+    def record(self, **fields: Any) -> dict[str, Any]:
+        """A ``kind: "eval.rectangle"`` JSON record of `compute()` plus `fields` (data, split…).
+
+        Image ids become strings (JSON object keys); NaN accuracy becomes null.
+        """
+        from semgrasp.records import make_record
+
+        result = self.compute()
+        for key in ("per_image", "best_iou"):
+            result[key] = {str(k): v for k, v in result[key].items()}
+        for key in ("accuracy", "mean_best_iou"):
+            if isinstance(result[key], float) and math.isnan(result[key]):
+                result[key] = None
+        result["skipped"] = [str(k) for k in result["skipped"]]
+        return make_record("eval.rectangle", **fields, **result)
