@@ -1,0 +1,267 @@
+"""The FPS protocol: how semgrasp times a model (DESIGN.md, Metrics: Speed).
+
+- Fixed input size and batch; random weights are fine (speed does not depend on them).
+- The model is in eval mode under ``torch.inference_mode()``; fp32 unless asked otherwise.
+- Warm-up iterations first (not timed), then `iterations` timed ones.
+- On CUDA, ``torch.cuda.synchronize()`` before every clock read, so queued kernels count.
+- Two things are timed separately: **network** (a prepared input tensor → logits) and
+  **end to end** (an H×W×3 uint8 image → normalise → tensor → logits → argmax → uint8 label
+  map on the host). Data loading and decoding are outside both.
+- Reported: median and p90 seconds per batch and FPS = batch / median; the device, thread
+  count, dtype and library versions go into the record.
+- Several candidates are timed **alternately** (one iteration each, in rotating order), so a
+  change in machine load hits all of them alike; the ratio of medians is reported.
+"""
+
+from __future__ import annotations
+
+import platform
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import torch
+from torch import nn
+
+from semgrasp.models.registry import IMAGENET_MEAN, IMAGENET_STD
+
+
+def count_parameters(model: nn.Module) -> int:
+    return sum(parameter.numel() for parameter in model.parameters())
+
+
+def count_flops(model: nn.Module, size: tuple[int, int], batch: int = 1) -> int:
+    """FLOPs of one forward pass (torch.utils.flop_counter: a multiply-add counts 2)."""
+    from torch.utils.flop_counter import FlopCounterMode
+
+    device = next(model.parameters()).device
+    with torch.inference_mode(), FlopCounterMode(display=False) as counter:
+        model(torch.zeros(batch, 3, *size, device=device))
+    return int(counter.get_total_flops())
+
+
+def normalise(images: np.ndarray) -> np.ndarray:
+    """N×H×W×3 uint8 RGB → N×3×H×W float32, ImageNet mean/std (the models' input)."""
+    mean = np.asarray(IMAGENET_MEAN, np.float32) * 255.0
+    std = np.asarray(IMAGENET_STD, np.float32) * 255.0
+    return np.ascontiguousarray(((images.astype(np.float32) - mean) / std).transpose(0, 3, 1, 2))
+
+
+@dataclass
+class Candidate:
+    """One thing to time: `network(x)` on a prepared input, `end_to_end(images)` from uint8."""
+
+    name: str
+    network: Callable[[], Any]
+    end_to_end: Callable[[], Any]
+
+
+def torch_candidate(
+    name: str, model: nn.Module, images: np.ndarray, device: torch.device, dtype: torch.dtype
+) -> Candidate:
+    model = model.eval().to(device=device, dtype=dtype)
+    prepared = torch.from_numpy(normalise(images)).to(device=device, dtype=dtype)
+
+    def network() -> Any:
+        with torch.inference_mode():
+            return model(prepared)
+
+    def end_to_end() -> np.ndarray:
+        with torch.inference_mode():
+            tensor = torch.from_numpy(normalise(images)).to(device=device, dtype=dtype)
+            return model(tensor).argmax(1).to(torch.uint8).cpu().numpy()
+
+    return Candidate(name, network, end_to_end)
+
+
+def onnx_candidate(
+    name: str, session: Callable[[np.ndarray], np.ndarray], images: np.ndarray
+) -> Candidate:
+    prepared = normalise(images)
+
+    def end_to_end() -> np.ndarray:
+        return session(normalise(images)).argmax(1).astype(np.uint8)
+
+    return Candidate(name, lambda: session(prepared), end_to_end)
+
+
+def _stats(seconds: list[float], batch: int) -> dict[str, float]:
+    values = np.asarray(seconds)
+    median = float(np.median(values))
+    return {
+        "median_s": median,
+        "p90_s": float(np.percentile(values, 90)),
+        "mean_s": float(values.mean()),
+        "min_s": float(values.min()),
+        "fps": batch / median,
+        "iterations": len(seconds),
+    }
+
+
+def time_alternately(
+    candidates: list[Candidate],
+    *,
+    batch: int,
+    warmup: int = 5,
+    iterations: int = 30,
+    synchronize: Callable[[], None] = lambda: None,
+) -> dict[str, dict[str, dict[str, float]]]:
+    """Time every candidate's network and end-to-end paths, interleaved; stats per candidate."""
+    results: dict[str, dict[str, list[float]]] = {
+        c.name: {"network": [], "end_to_end": []} for c in candidates
+    }
+    for mode in ("network", "end_to_end"):
+        for _ in range(warmup):
+            for candidate in candidates:
+                getattr(candidate, mode)()
+        synchronize()
+        for step in range(iterations):
+            shift = step % len(candidates)
+            for candidate in candidates[shift:] + candidates[:shift]:
+                synchronize()
+                start = time.perf_counter()
+                getattr(candidate, mode)()
+                synchronize()
+                results[candidate.name][mode].append(time.perf_counter() - start)
+    return {
+        name: {mode: _stats(seconds, batch) for mode, seconds in modes.items()}
+        for name, modes in results.items()
+    }
+
+
+def environment(device: torch.device, threads: int, dtype: torch.dtype) -> dict[str, Any]:
+    """Where and how the timing ran: device name, threads, dtype, library versions."""
+    facts: dict[str, Any] = {
+        "device": str(device),
+        "device_name": torch.cuda.get_device_name(device)
+        if device.type == "cuda"
+        else platform.processor() or platform.machine(),
+        "threads": threads,
+        "dtype": str(dtype).replace("torch.", ""),
+        "versions": {"torch": torch.__version__, "numpy": np.__version__},
+    }
+    try:
+        import onnxruntime
+
+        facts["versions"]["onnxruntime"] = onnxruntime.__version__
+    except ImportError:
+        pass
+    return facts
+
+
+def synchronizer(device: torch.device) -> Callable[[], None]:
+    if device.type == "cuda":
+        return lambda: torch.cuda.synchronize(device)
+    return lambda: None
+
+
+@dataclass
+class ModelSpec:
+    """A model to time: registered `name`, builder `options`, `runtime` ``eager`` or ``onnx``."""
+
+    name: str
+    options: dict[str, Any]
+    runtime: str = "eager"
+
+    @property
+    def label(self) -> str:
+        extra = ",".join(f"{k}={v}" for k, v in sorted(self.options.items()))
+        return f"{self.name}[{extra}]" if extra else self.name
+
+
+def benchmark(
+    specs: list[ModelSpec],
+    *,
+    num_classes: int = 21,
+    size: tuple[int, int] = (512, 512),
+    batch: int = 1,
+    device: str = "cpu",
+    threads: int | None = None,
+    warmup: int = 5,
+    iterations: int = 30,
+    dtype: str = "float32",
+    work_dir: str | None = None,
+    seed: int = 0,
+) -> dict[str, Any]:
+    """Time `specs` alternately under the FPS protocol; returns the record's fields.
+
+    ONNX candidates are exported from the same eager model (same weights) into `work_dir`
+    (a temporary folder when None) and run by onnxruntime on the CPU with `threads` threads.
+    """
+    import tempfile
+
+    from semgrasp.models import build_model
+
+    torch_device = torch.device(device)
+    if threads:
+        torch.set_num_threads(threads)
+    threads = torch.get_num_threads()
+    torch_dtype = getattr(torch, dtype)
+    torch.manual_seed(seed)
+    images = np.random.default_rng(seed).integers(0, 256, (batch, *size, 3), dtype=np.uint8)
+    candidates, models, facts = [], {}, []
+    with tempfile.TemporaryDirectory(dir=work_dir) as scratch:
+        for index, spec in enumerate(specs):
+            key = (spec.name, tuple(sorted(spec.options.items())))
+            if key not in models:
+                models[key] = build_model(spec.name, num_classes=num_classes, **spec.options).eval()
+            model = models[key]
+            label = spec.label if spec.runtime == "eager" else f"{spec.label}@{spec.runtime}"
+            if label in (c.name for c in candidates):
+                label = f"{label}#{index}"
+            facts.append(
+                {
+                    "label": label,
+                    "model": spec.name,
+                    "options": spec.options,
+                    "runtime": spec.runtime,
+                    "params": count_parameters(model),
+                    "flops": count_flops(model, size, batch),
+                }
+            )
+            if spec.runtime == "eager":
+                candidates.append(torch_candidate(label, model, images, torch_device, torch_dtype))
+            elif spec.runtime == "onnx":
+                from semgrasp.models.export import OnnxModel, export_onnx
+
+                path = export_onnx(
+                    model, f"{scratch}/{index}.onnx", size=size, batch=batch, dynamic=False
+                )
+                candidates.append(onnx_candidate(label, OnnxModel(path, threads=threads), images))
+            else:
+                raise ValueError(f"unknown runtime {spec.runtime!r} (eager, onnx)")
+        timings = time_alternately(
+            candidates,
+            batch=batch,
+            warmup=warmup,
+            iterations=iterations,
+            synchronize=synchronizer(torch_device),
+        )
+    for fact in facts:
+        fact["timing"] = timings[fact["label"]]
+    result: dict[str, Any] = {
+        "protocol": {
+            "size": list(size),
+            "batch": batch,
+            "warmup": warmup,
+            "iterations": iterations,
+            "alternated": len(specs) > 1,
+            "timed": {
+                "network": "prepared input tensor → logits",
+                "end_to_end": "uint8 image → normalise → logits → argmax → uint8 map on host",
+            },
+            "num_classes": num_classes,
+            "weights": "random (speed does not depend on them)",
+        },
+        "environment": environment(torch_device, threads, torch_dtype),
+        "models": facts,
+    }
+    if len(facts) == 2:
+        first, second = (f["timing"] for f in facts)
+        result["ratio"] = {
+            mode: first[mode]["fps"] / second[mode]["fps"] for mode in ("network", "end_to_end")
+        }
+        result["ratio_of"] = f"{facts[0]['label']} FPS / {facts[1]['label']} FPS"
+    return result

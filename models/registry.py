@@ -1,0 +1,91 @@
+"""Model builders registered by name, with metadata, in the style of torchvision's builders.
+
+``build_model(name, num_classes=..., **options)`` returns a ``torch.nn.Module``;
+``list_models(task=None)`` lists the names; ``model_info(name)`` returns the `ModelInfo`
+(task, summary, expected input, reference figures: parameters and GFLOPs measured from a built
+model at the reference setting, see docs/segmentation.md for the command that gives them).
+Later issues register their networks here with `register_model`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:  # torch is imported only when a model is built (semgrasp.models.zoo)
+    from torch import nn
+
+IMAGENET_MEAN = (0.485, 0.456, 0.406)
+IMAGENET_STD = (0.229, 0.224, 0.225)
+RGB_INPUT = {
+    "channels": 3,
+    "order": "RGB",
+    "range": "[0, 1] then ImageNet mean/std",
+    "mean": IMAGENET_MEAN,
+    "std": IMAGENET_STD,
+    "reference_size": (512, 512),
+    "divisible_by": 16,
+}
+
+
+@dataclass(frozen=True)
+class ModelInfo:
+    """What a registered model is: its builder, task, input, defaults and reference figures."""
+
+    name: str
+    builder: Callable[..., nn.Module]
+    task: str
+    summary: str
+    input: dict[str, Any]
+    defaults: dict[str, Any] = field(default_factory=dict)
+    reference: dict[str, Any] = field(default_factory=dict)
+
+
+_REGISTRY: dict[str, ModelInfo] = {}
+
+
+def register_model(
+    name: str,
+    *,
+    task: str,
+    summary: str,
+    input: dict[str, Any],
+    defaults: dict[str, Any] | None = None,
+    reference: dict[str, Any] | None = None,
+) -> Callable[[Callable[..., nn.Module]], Callable[..., nn.Module]]:
+    """Decorator registering `builder(num_classes=..., **options)` under `name`."""
+
+    def decorate(builder: Callable[..., nn.Module]) -> Callable[..., nn.Module]:
+        if name in _REGISTRY:
+            raise ValueError(f"model {name!r} is registered twice")
+        _REGISTRY[name] = ModelInfo(
+            name, builder, task, summary, dict(input), dict(defaults or {}), dict(reference or {})
+        )
+        return builder
+
+    return decorate
+
+
+def _ensure_registered() -> None:
+    # Importing the module that defines the builders registers them.
+    import semgrasp.models.zoo  # noqa: F401
+
+
+def list_models(task: str | None = None) -> list[str]:
+    """Registered model names (optionally only those of one task), sorted."""
+    _ensure_registered()
+    return sorted(name for name, info in _REGISTRY.items() if task in (None, info.task))
+
+
+def model_info(name: str) -> ModelInfo:
+    _ensure_registered()
+    if name not in _REGISTRY:
+        raise KeyError(f"unknown model {name!r}; registered: {', '.join(sorted(_REGISTRY))}")
+    return _REGISTRY[name]
+
+
+def build_model(name: str, num_classes: int, **options: Any) -> nn.Module:
+    """Build the registered model `name` with `num_classes` outputs and builder options."""
+    info = model_info(name)
+    return info.builder(num_classes=num_classes, **{**info.defaults, **options})

@@ -1,0 +1,146 @@
+"""train seg → eval seg → predict seg → export, on a generated VOC folder, through the CLI."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from semgrasp.cli import main
+from semgrasp.datasets.shapes import SHAPE_CLASSES, make_shapes
+from semgrasp.datasets.voc import VOCWriter
+
+TINY = [
+    "model.options={width_mult: 0.5, decoder_channels: 32, low_project_channels: 16}",
+    "data.size=48",
+    "train.phases=[{epochs: 2, batch_size: 4}]",
+]
+
+
+@pytest.fixture(scope="module")
+def voc(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("voc")
+    writer = VOCWriter(folder, SHAPE_CLASSES, val_fraction=0.25)
+    writer.prepare()
+    writer.finish([(s.stem, writer.write(s)) for s in make_shapes(16, 48, seed=4)])
+    return folder
+
+
+@pytest.mark.slow
+def test_train_eval_predict_export(voc, tmp_path, capsys):
+    runs = tmp_path / "runs"
+    args = [
+        "train",
+        "seg",
+        "--data",
+        str(voc),
+        "--name",
+        "r",
+        "--runs-dir",
+        str(runs),
+        "--device",
+        "cpu",
+    ]
+    assert main([*args, "--recipe", "quick", *TINY]) == 0
+    checkpoint = runs / "r" / "checkpoints" / "last.pt"
+    assert checkpoint.is_file()
+    # Resuming a finished run trains nothing more and succeeds.
+    assert main([*args, "--resume"]) == 0
+
+    assert main(["eval", "seg", "--checkpoint", str(checkpoint), "--data", str(voc)]) == 0
+    record = json.loads((runs / "r" / "eval-val.json").read_text())
+    assert record["kind"] == "eval.seg" and record["split"] == "val" and record["images"] == 4
+    assert 0.0 <= record["miou"] <= 1.0 and len(record["confusion"]) == 3
+    assert record["pixels"] == 4 * 48 * 48  # scored at the label's own size
+    assert (runs / "r" / "eval-val.png").stat().st_size > 0
+
+    image = voc / "JPEGImages" / "shapes_0000.jpg"
+    out = tmp_path / "pred"
+    assert (
+        main(["predict", "seg", str(image), "--checkpoint", str(checkpoint), "--out", str(out)])
+        == 0
+    )
+    mask = Image.open(out / "shapes_0000.png")
+    assert mask.mode == "P" and mask.size == (48, 48)
+    assert set(np.unique(np.asarray(mask)).tolist()) <= {0, 1, 2}
+    assert (out / "shapes_0000_overlay.png").is_file()
+    missing = main(
+        [
+            "predict",
+            "seg",
+            str(tmp_path / "nope.jpg"),
+            "--checkpoint",
+            str(checkpoint),
+            "--out",
+            str(out),
+        ]
+    )
+    assert missing == 1  # skipped with a reason, not a traceback
+
+    onnx = tmp_path / "model.onnx"
+    assert (
+        main(["export", "--format", "onnx", "--checkpoint", str(checkpoint), "--out", str(onnx)])
+        == 0
+    )
+    assert "max |difference|" in capsys.readouterr().out
+    out_onnx = tmp_path / "pred_onnx"
+    assert (
+        main(
+            [
+                "predict",
+                "seg",
+                str(image),
+                "--checkpoint",
+                str(checkpoint),
+                "--onnx",
+                str(onnx),
+                "--out",
+                str(out_onnx),
+            ]
+        )
+        == 0
+    )
+    np.testing.assert_array_equal(
+        np.asarray(Image.open(out_onnx / "shapes_0000.png")), np.asarray(mask)
+    )
+
+
+def test_user_errors_exit_1_without_traceback(voc, tmp_path, capsys):
+    assert main(["eval", "seg", "--checkpoint", str(tmp_path / "x.pt"), "--data", str(voc)]) == 1
+    assert "checkpoint file not found" in capsys.readouterr().err
+    assert main(["train", "seg", "--data", str(voc), "--resume", "--runs-dir", str(tmp_path)]) == 1
+    assert (
+        main(["train", "seg", "--data", str(voc), "train.sead=1", "--runs-dir", str(tmp_path)]) == 1
+    )
+    assert "unknown key" in capsys.readouterr().err
+
+
+def test_bench_model_writes_a_record(tmp_path):
+    out = tmp_path / "bench.json"
+    options = ["--option", "width_mult=0.5", "--option", "decoder_channels=16"]
+    assert (
+        main(
+            [
+                "bench",
+                "model",
+                "improved_deeplabv3plus",
+                "--size",
+                "32",
+                "--warmup",
+                "1",
+                "--iterations",
+                "2",
+                "--threads",
+                "1",
+                "--out",
+                str(out),
+                *options,
+            ]
+        )
+        == 0
+    )
+    record = json.loads(out.read_text())
+    assert record["kind"] == "bench.model" and record["protocol"]["batch"] == 1
+    assert record["models"][0]["timing"]["network"]["fps"] > 0

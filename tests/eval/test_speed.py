@@ -1,0 +1,75 @@
+"""The FPS protocol's bookkeeping (timing values themselves are benchmarks, never asserted)."""
+
+from __future__ import annotations
+
+import torch
+from torch import nn
+
+from semgrasp.eval.speed import (
+    Candidate,
+    ModelSpec,
+    benchmark,
+    count_flops,
+    count_parameters,
+    normalise,
+    time_alternately,
+)
+
+
+def test_flops_and_parameters_of_a_known_convolution():
+    conv = nn.Conv2d(3, 4, 1, bias=False)
+    assert count_parameters(conv) == 12
+    assert count_flops(conv, (8, 8)) == 2 * 3 * 4 * 64  # a multiply-add counts 2
+
+
+def test_candidates_alternate_and_every_iteration_is_recorded():
+    calls = []
+    candidates = [
+        Candidate(
+            name, lambda n=name: calls.append(("net", n)), lambda n=name: calls.append(("e2e", n))
+        )
+        for name in ("a", "b")
+    ]
+    synced = []
+    result = time_alternately(
+        candidates, batch=2, warmup=1, iterations=4, synchronize=lambda: synced.append(1)
+    )
+    timed = [name for mode, name in calls if mode == "net"][2:]  # after the warm-up pair
+    assert timed == ["a", "b", "b", "a", "a", "b", "b", "a"]  # rotating order
+    assert set(result) == {"a", "b"}
+    for stats in result["a"].values():
+        assert stats["iterations"] == 4
+        assert stats["fps"] == 2 / stats["median_s"]
+        assert stats["p90_s"] >= stats["median_s"] >= stats["min_s"]
+    assert len(synced) >= 2 * 2 * 4 * 2  # around every timed call
+
+
+def test_normalise_matches_the_model_input_convention():
+    images = torch.full((1, 2, 2, 3), 255, dtype=torch.uint8).numpy()
+    out = normalise(images)
+    assert out.shape == (1, 3, 2, 2)
+    assert abs(out[0, 0, 0, 0] - (1 - 0.485) / 0.229) < 1e-5
+
+
+def test_benchmark_record_fields_and_ratio():
+    options = {"width_mult": 0.5, "decoder_channels": 16, "low_project_channels": 8}
+    fields = benchmark(
+        [
+            ModelSpec("improved_deeplabv3plus", options),
+            ModelSpec("deeplabv3plus", {**options, "backbone": "mobilenet_v2"}),
+        ],
+        num_classes=2,
+        size=(32, 32),
+        warmup=1,
+        iterations=2,
+        threads=1,
+    )
+    assert fields["protocol"]["alternated"] and fields["protocol"]["size"] == [32, 32]
+    assert fields["environment"]["threads"] == 1 and fields["environment"]["dtype"] == "float32"
+    assert "torch" in fields["environment"]["versions"]
+    first, second = fields["models"]
+    assert first["params"] > second["params"]  # CBAM and AFFM add parameters
+    assert (
+        fields["ratio"]["network"]
+        == first["timing"]["network"]["fps"] / second["timing"]["network"]["fps"]
+    )

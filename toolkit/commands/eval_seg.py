@@ -1,0 +1,77 @@
+"""semgrasp eval seg: score a segmentation checkpoint on a VOC split (MIoU, MPA, aAcc)."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+
+def configure(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--checkpoint", required=True, help="a checkpoint written by train seg")
+    parser.add_argument("--data", required=True, help="VOC segmentation folder")
+    parser.add_argument("--split", default="val", help="ImageSets/Segmentation/<split>.txt")
+    parser.add_argument(
+        "--size", type=int, help="inference size in px (default: the training size)"
+    )
+    parser.add_argument("--device", default="auto", help="auto (default), cpu, cuda …")
+    parser.add_argument("--out", help="JSON record (default: <run>/eval-<split>.json)")
+    parser.add_argument("--plot", help="confusion-matrix PNG (default: beside the record)")
+    parser.add_argument("--max-pixels", type=int, help="refuse images larger than this")
+
+
+def run(args: argparse.Namespace) -> int:
+    from semgrasp.checkpoint import model_from_checkpoint
+    from semgrasp.datasets.segmentation_dataset import SegmentationDataset, VOCSource
+    from semgrasp.distributed import pick_device
+    from semgrasp.errors import DataError
+    from semgrasp.eval.segmentation_metric import SegmentationMetric
+    from semgrasp.eval.segmentation_plot import plot_confusion
+    from semgrasp.models.segmenter import Segmenter
+    from semgrasp.records import make_record, write_record
+
+    checkpoint_path = Path(args.checkpoint)
+    model, checkpoint = model_from_checkpoint(checkpoint_path)
+    classes = list(checkpoint["classes"])
+    source = VOCSource(args.data, args.split, max_pixels=args.max_pixels)
+    if len(source.class_names()) != len(classes):
+        raise DataError(
+            Path(args.data) / "class_names.txt",
+            None,
+            f"{len(source.class_names())} classes, but the checkpoint has {len(classes)}",
+        )
+    size = int(args.size or checkpoint.get("input_size") or 512)
+    segmenter = Segmenter.from_model(model, size, pick_device(args.device))
+    # The dataset only supplies the raw arrays here: scoring is at the label's own size.
+    dataset = SegmentationDataset(source, size=size, train=False, max_pixels=args.max_pixels)
+    metric = SegmentationMetric(len(classes), class_names=classes)
+    for index in range(len(dataset)):
+        image, label = dataset.sample_arrays(index)
+        metric.update(segmenter(image), label)
+    summary = metric.summary()
+    out = Path(args.out) if args.out else checkpoint_path.parent.parent / f"eval-{args.split}.json"
+    plot = Path(args.plot) if args.plot else out.with_suffix(".png")
+    plot_confusion(metric.compute()["confusion"], classes, plot)
+    record = make_record(
+        "eval.seg",
+        checkpoint=str(checkpoint_path),
+        model=checkpoint["builder"],
+        model_options=checkpoint.get("model_options", {}),
+        data=str(args.data),
+        split=args.split,
+        images=len(dataset),
+        size=size,
+        protocol="longer side scaled to size, padded; logits resized back; scored at label size",
+        plot=str(plot),
+        **summary,
+    )
+    write_record(out, record)
+    print(
+        f"{args.split}: {len(dataset)} images  MIoU {summary['miou']:.4f}  "
+        f"MPA {summary['mpa']:.4f}  aAcc {summary['aacc']:.4f}"
+    )
+    if summary["excluded_names"]:
+        print(
+            f"excluded (absent from truth and prediction): {', '.join(summary['excluded_names'])}"
+        )
+    print(f"record: {out}\nplot: {plot}")
+    return 0

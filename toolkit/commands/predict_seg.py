@@ -1,0 +1,60 @@
+"""semgrasp predict seg: label maps (palette PNG) and overlays for images, from a checkpoint."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+
+def configure(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("images", nargs="+", metavar="IMAGE", help="image files")
+    parser.add_argument("--checkpoint", required=True, help="a checkpoint written by train seg")
+    parser.add_argument(
+        "--onnx", help="run this exported model with onnxruntime (classes from --checkpoint)"
+    )
+    parser.add_argument("--out", default="predictions", help="output folder")
+    parser.add_argument(
+        "--size", type=int, help="inference size in px (default: the training size)"
+    )
+    parser.add_argument("--device", default="auto", help="auto (default), cpu, cuda …")
+    parser.add_argument("--max-pixels", type=int, help="refuse images larger than this")
+
+
+def run(args: argparse.Namespace) -> int:
+    from semgrasp.checkpoint import load_checkpoint, model_from_checkpoint
+    from semgrasp.datasets.voc import overlay, write_palette_png
+    from semgrasp.distributed import pick_device
+    from semgrasp.errors import DataError
+    from semgrasp.image_io import read_image, write_image
+    from semgrasp.models.segmenter import Segmenter
+
+    if args.onnx:
+        from semgrasp.models.export import OnnxModel
+
+        checkpoint = load_checkpoint(args.checkpoint)
+        size = int(args.size or checkpoint.get("input_size") or 512)
+        segmenter = Segmenter(OnnxModel(args.onnx), size)
+    else:
+        model, checkpoint = model_from_checkpoint(args.checkpoint)
+        size = int(args.size or checkpoint.get("input_size") or 512)
+        segmenter = Segmenter.from_model(model, size, pick_device(args.device))
+    out = Path(args.out)
+    failed = 0
+    for name in args.images:
+        path = Path(name)
+        try:
+            image = read_image(path, max_pixels=args.max_pixels)
+        except DataError as error:
+            print(f"skipped: {error}", file=sys.stderr)
+            failed += 1
+            continue
+        label = segmenter(image)
+        write_palette_png(out / f"{path.stem}.png", label)
+        write_image(out / f"{path.stem}_overlay.png", overlay(image, label))
+        present = [checkpoint["classes"][i] for i in sorted(set(label.flatten().tolist()))]
+        print(f"{path}: {', '.join(present)} → {out / (path.stem + '.png')}")
+    print(
+        f"{len(args.images) - failed} predicted, {failed} skipped; classes: {checkpoint['classes']}"
+    )
+    return 1 if failed else 0

@@ -1,0 +1,65 @@
+"""semgrasp train seg: train a segmentation model on a VOC folder with the shared engine."""
+
+from __future__ import annotations
+
+import argparse
+import datetime as dt
+import os
+from pathlib import Path
+
+
+def configure(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--data", help="VOC segmentation folder (JPEGImages, SegmentationClass…)")
+    parser.add_argument("--model", help="registered model name (default: the recipe's)")
+    parser.add_argument(
+        "--recipe", default="quick", help="shipped recipe (quick, paper) or a YAML file"
+    )
+    parser.add_argument("--name", help="run name: runs/<name>/ (default: model and UTC time)")
+    parser.add_argument("--runs-dir", default="runs", help="folder holding the runs")
+    parser.add_argument("--resume", action="store_true", help="continue runs/<name>/ from last.pt")
+    parser.add_argument(
+        "--backbone-weights", help="a torchvision/timm state-dict file for the backbone"
+    )
+    parser.add_argument("--device", help="auto (default), cpu, cuda, cuda:1 …")
+    parser.add_argument("--max-pixels", type=int, help="refuse images larger than this")
+    parser.add_argument(
+        "overrides", nargs="*", metavar="KEY=VALUE", help="config overrides, e.g. train.seed=1"
+    )
+
+
+def run(args: argparse.Namespace) -> int:
+    from semgrasp.engine import Engine
+    from semgrasp.errors import SemgraspError
+    from semgrasp.segmentation_task import SegmentationTask, segmentation_config
+
+    if args.resume:
+        if not args.name:
+            raise SemgraspError("--resume needs the --name of the run to continue")
+        saved = Path(args.runs_dir) / args.name / "config.yaml"
+        config = segmentation_config(saved=saved, overrides=args.overrides)
+    else:
+        config = segmentation_config(args.recipe, args.overrides)
+    # Flags are set directly (not as override strings), so no path is ever parsed as YAML.
+    if args.data:
+        config["data"]["root"] = str(Path(args.data))
+    if args.model:
+        config["model"]["name"] = args.model
+    if args.backbone_weights:
+        config["model"]["options"]["backbone_weights"] = str(Path(args.backbone_weights))
+    if args.device:
+        config["train"]["device"] = args.device
+    if args.max_pixels:
+        config["data"]["max_pixels"] = args.max_pixels
+    if not (args.name or config.get("name")) and int(os.environ.get("WORLD_SIZE", "1")) > 1:
+        raise SemgraspError("under torchrun, give the run a --name (every process must agree)")
+    name = (
+        args.name
+        or config.get("name")
+        or (f"{config['model']['name']}-{dt.datetime.now(dt.timezone.utc):%Y%m%d-%H%M%S}")
+    )
+    config["name"] = name
+    task = SegmentationTask(config)
+    run_dir = Path(args.runs_dir) / name
+    Engine(config, task, run_dir).fit(resume=args.resume)
+    print(f"run: {run_dir}  (checkpoints/last.pt, checkpoints/best.pt, metrics.jsonl)")
+    return 0

@@ -1,0 +1,179 @@
+"""Semantic segmentation as a task of the training engine (`semgrasp.engine.Task`).
+
+Config layout (recipes in ``semgrasp/recipes/segmentation-*.yaml``; every key may be set with
+``key=value`` overrides):
+
+    model: {name: <registered model>, options: {<builder options>}}
+    data:  {root, train_split, val_split, size (px), scale_range, hflip, max_pixels}
+    train: see semgrasp.engine.TRAIN_DEFAULTS (phases, optimizer, schedule, seed, amp, ...)
+
+Data come from a VOC folder through `semgrasp.datasets.voc`, or from in-memory `Sample`
+lists (tests, notebooks). Loss: cross-entropy with 255 ignored. Metric: MIoU / MPA / aAcc.
+"""
+
+from __future__ import annotations
+
+import copy
+import os
+from collections.abc import Iterable, Mapping, Sequence
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import torch
+from torch import nn
+
+from semgrasp.config import apply_overrides, merge, read_yaml
+from semgrasp.engine import TRAIN_DEFAULTS
+from semgrasp.errors import DataError, SemgraspError
+
+SEGMENTATION_DEFAULTS: dict[str, Any] = {
+    "name": None,
+    "model": {"name": "improved_deeplabv3plus", "options": {}},
+    "data": {
+        "root": None,
+        "train_split": "train",
+        "val_split": "val",
+        "size": 512,
+        "scale_range": [0.5, 2.0],
+        "hflip": True,
+        "max_pixels": None,
+    },
+    "train": {**TRAIN_DEFAULTS, "monitor": "miou"},
+}
+
+
+def recipe_path(recipe: str, task: str = "segmentation") -> Path:
+    """A recipe name (``paper``, ``quick``) shipped with semgrasp, or a path to a YAML file."""
+    candidate = Path(recipe)
+    if candidate.suffix in (".yaml", ".yml"):
+        if not candidate.is_file():
+            raise DataError(candidate, None, "recipe file not found")
+        return candidate
+    shipped = resources.files("semgrasp") / "recipes" / f"{task}-{recipe}.yaml"
+    if not shipped.is_file():
+        known = sorted(
+            p.name.removeprefix(f"{task}-").removesuffix(".yaml")
+            for p in (resources.files("semgrasp") / "recipes").iterdir()
+            if p.name.startswith(f"{task}-")
+        )
+        raise SemgraspError(f"unknown recipe {recipe!r} for {task} (shipped: {', '.join(known)})")
+    return Path(str(shipped))
+
+
+def segmentation_config(
+    recipe: str | os.PathLike[str] | None = None,
+    overrides: Iterable[str] = (),
+    *,
+    saved: str | os.PathLike[str] | None = None,
+) -> dict[str, Any]:
+    """Defaults ← recipe (or a run's `saved` config.yaml) ← overrides.
+
+    Unknown keys are refused (builder options under ``model.options`` excepted).
+    """
+    config = copy.deepcopy(SEGMENTATION_DEFAULTS)
+    source = saved if saved is not None else (None if recipe is None else recipe_path(str(recipe)))
+    if source is not None:
+        config = _merge_checked(config, read_yaml(source), str(source))
+    for text in overrides:
+        config = _merge_checked(config, apply_overrides({}, [text]), "override")
+    return config
+
+
+def _merge_checked(base: dict[str, Any], update: Mapping[str, Any], source: str) -> dict[str, Any]:
+    options = (update.get("model") or {}).get("options")
+    stripped = copy.deepcopy(dict(update))
+    if options is not None:
+        stripped["model"] = {k: v for k, v in stripped["model"].items() if k != "options"}
+    merged = merge(base, stripped, strict=True, source=source)
+    if options is not None:
+        if not isinstance(options, Mapping):
+            raise DataError(source, "model.options", "must be a mapping of builder options")
+        merged["model"]["options"] = {**merged["model"]["options"], **options}
+    return merged
+
+
+class SegmentationTask:
+    """The engine's `Task` for semantic segmentation."""
+
+    name = "segmentation"
+
+    def __init__(
+        self,
+        config: Mapping[str, Any],
+        *,
+        train_source: Sequence[Any] | None = None,
+        val_source: Sequence[Any] | None = None,
+        class_names: Sequence[str] | None = None,
+    ) -> None:
+        self.config = config
+        data = config["data"]
+        if train_source is None:
+            from semgrasp.datasets.segmentation_dataset import VOCSource
+
+            if not data.get("root"):
+                raise SemgraspError("data.root: name the VOC folder to train on (--data)")
+            train_source = VOCSource(
+                data["root"], data["train_split"], max_pixels=data["max_pixels"]
+            )
+            if val_source is None and data.get("val_split"):
+                val_source = VOCSource(
+                    data["root"], data["val_split"], max_pixels=data["max_pixels"]
+                )
+            class_names = class_names or train_source.class_names()
+        if not class_names or len(class_names) < 2:
+            raise SemgraspError("segmentation needs at least two classes (background and one)")
+        self.class_names = list(class_names)
+        self.train_source, self.val_source = train_source, val_source
+        self.loss_fn = nn.CrossEntropyLoss(ignore_index=255)
+
+    def _dataset(self, source: Sequence[Any], train: bool):
+        from semgrasp.datasets.segmentation_dataset import SegmentationDataset
+
+        data = self.config["data"]
+        return SegmentationDataset(
+            source,
+            size=int(data["size"]),
+            train=train,
+            seed=int(self.config["train"]["seed"]),
+            scale_range=tuple(data["scale_range"]),
+            hflip=bool(data["hflip"]),
+            max_pixels=data["max_pixels"],
+        )
+
+    def build_model(self) -> nn.Module:
+        from semgrasp.models import build_model
+
+        model = self.config["model"]
+        return build_model(model["name"], num_classes=len(self.class_names), **model["options"])
+
+    def train_dataset(self):
+        return self._dataset(self.train_source, train=True)
+
+    def val_dataset(self):
+        return None if self.val_source is None else self._dataset(self.val_source, train=False)
+
+    def forward(self, model: nn.Module, batch: Any, device: torch.device) -> tuple[Any, Any]:
+        images, labels = batch
+        images = images.to(device, non_blocking=True)
+        return model(images), labels.to(device, non_blocking=True)
+
+    def loss(self, outputs: torch.Tensor, targets: torch.Tensor) -> torch.Tensor:
+        return self.loss_fn(outputs.float(), targets)
+
+    def new_metric(self):
+        from semgrasp.eval.segmentation_metric import SegmentationMetric
+
+        return SegmentationMetric(len(self.class_names), class_names=self.class_names)
+
+    def update_metric(self, metric: Any, outputs: torch.Tensor, targets: torch.Tensor) -> None:
+        metric.update(outputs.argmax(1), targets)
+
+    def checkpoint_fields(self) -> dict[str, Any]:
+        return {
+            "task": self.name,
+            "builder": self.config["model"]["name"],
+            "model_options": dict(self.config["model"]["options"]),
+            "classes": self.class_names,
+            "input_size": int(self.config["data"]["size"]),
+        }
