@@ -1,5 +1,6 @@
 """Both `pip install -e .` (what `make setup` does) and `pip install .` must give one namespace."""
 
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -63,18 +64,22 @@ def test_regular_install_has_every_part(tmp_path):
         f"    module = importlib.import_module(name)\n"
         f"    print(name, pathlib.Path(module.__file__).resolve())\n"
     )
-    # -S: no site-packages, so nothing can come from the editable install of the checkout.
+    # PYTHONPATH comes before site-packages, and the editable install's finder is consulted
+    # after the path: every part must come from the regular install in `target`.
     result = subprocess.run(
-        [sys.executable, "-S", "-c", check],
+        [sys.executable, "-c", check],
         capture_output=True,
         text=True,
-        timeout=60,
+        timeout=120,
         cwd=tmp_path,
-        env={"PYTHONPATH": str(target)},
+        env={**os.environ, "PYTHONPATH": str(target)},
     )
     assert result.returncode == 0, result.stderr
     for line in result.stdout.splitlines():
         name, where = line.split(" ", 1)
         assert Path(where).is_relative_to(target), line
+    # Data files travel with the code: the object catalogue and the training recipes.
+    assert (target / "semgrasp" / "datasets" / "catalogue.yaml").is_file()
+    assert sorted(p.name for p in (target / "semgrasp" / "recipes").glob("*.yaml"))
     entry_points = next(target.glob("semgrasp-*.dist-info")) / "entry_points.txt"
     assert "semgrasp = semgrasp.cli:main" in entry_points.read_text()

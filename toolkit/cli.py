@@ -31,11 +31,42 @@ COMMANDS: tuple[Command, ...] = (
         "semgrasp.commands.doctor",
         "check the installation: versions, device, OpenCV, Vulkan driver, a render probe",
     ),
+    Command("convert", "semgrasp.commands.convert", "convert a dataset between formats"),
+    Command(
+        "synth", "semgrasp.commands.synth", "generate cluttered scenes with SAPIEN (VOC + COCO)"
+    ),
+    Command("check", "semgrasp.commands.check", "find errors in a dataset (exit 1 if any)"),
+    Command("stats", "semgrasp.commands.stats", "per-class counts and image sizes of a dataset"),
+    Command(
+        "bench convert",
+        "semgrasp.commands.bench_convert",
+        "conversion throughput (1 and 2 workers) against decode+encode alone",
+    ),
+    Command("split", "semgrasp.commands.split", "write image-wise, object-wise or k-fold splits"),
+    Command(
+        "eval grasp-files",
+        "semgrasp.commands.eval_grasp_files",
+        "score grasp prediction files (JSON, Cornell, Jacquard) with the rectangle metric",
+    ),
+    Command(
+        "bench rectangle-metric",
+        "semgrasp.commands.bench_rectangle_metric",
+        "exact polygon IoU vs a rasterising IoU, and the whole rectangle metric",
+    ),
+    Command("train seg", "semgrasp.commands.train_seg", "train a segmentation model (VOC folder)"),
+    Command("eval seg", "semgrasp.commands.eval_seg", "score a segmentation checkpoint: MIoU, MPA"),
+    Command("predict seg", "semgrasp.commands.predict_seg", "label maps and overlays for images"),
+    Command("export", "semgrasp.commands.export", "export a model to ONNX, checked vs PyTorch"),
+    Command("bench model", "semgrasp.commands.bench_model", "FPS, params and FLOPs of one model"),
+    Command("bench compare", "semgrasp.commands.bench_compare", "two models timed alternately"),
+    Command("bench synth", "semgrasp.commands.bench_synth", "scenes per second of semgrasp synth"),
+    Command("augment", "semgrasp.commands.augment", "augmented copies of a dataset"),
 )
 
 GROUPS: dict[str, str] = {
     "bench": "speed and throughput benchmarks, written as JSON records",
     "eval": "score models or prediction files",
+    "predict": "run a trained model on images",
     "train": "train a model with the shared engine",
 }
 
