@@ -31,7 +31,7 @@ def test_split_object_wise_uses_z_txt(tmp_path, capsys):
     stems = cornell_dataset(tmp_path / "data")
     out = tmp_path / "split.json"
     args = ["split", str(tmp_path / "data"), "--format", "cornell", "--kind", "object"]
-    assert main([*args, "--val-fraction", "0.3", "--seed", "1", "--output", str(out)]) == 0
+    assert main([*args, "--val-fraction", "0.3", "--seed", "1", "--out", str(out)]) == 0
     record = json.loads(out.read_text())
     train, val = record["folds"][0]["train"], record["folds"][0]["val"]
     assert sorted(train + val) == stems and record["object_disjoint"] is True
@@ -44,12 +44,12 @@ def test_split_kfold_lists_and_legacy_warning(tmp_path, capsys):
     out = tmp_path / "k.json"
     lists = tmp_path / "lists"
     assert main(["split", "--stems", str(stems_file), "--kind", "kfold", "--folds", "3",
-                 "--output", str(out), "--lists", str(lists)]) == 0  # fmt: skip
+                 "--out", str(out), "--lists", str(lists)]) == 0  # fmt: skip
     folds = json.loads(out.read_text())["folds"]
     assert sorted(s for f in folds for s in f["val"]) == [f"s{i:02d}" for i in range(12)]
     assert (lists / "fold2" / "val.txt").read_text().split() == folds[2]["val"]
     assert main(["split", "--stems", str(stems_file), "--kind", "object", "--legacy-sequential",
-                 "--output", str(out)]) == 0  # fmt: skip
+                 "--out", str(out)]) == 0  # fmt: skip
     assert "NOT object-disjoint" in capsys.readouterr().err
     assert json.loads(out.read_text())["legacy_sequential"] is True
     assert main(["split", "--stems", str(stems_file), "--kind", "object"]) == 1
@@ -60,7 +60,7 @@ def test_eval_grasp_files_with_a_split(tmp_path, capsys):
     stems = cornell_dataset(tmp_path / "data")
     split = tmp_path / "split.json"
     assert main(["split", str(tmp_path / "data"), "--format", "cornell", "--val-fraction", "0.5",
-                 "--output", str(split)]) == 0  # fmt: skip
+                 "--out", str(split)]) == 0  # fmt: skip
     val = json.loads(split.read_text())["folds"][0]["val"]
     wrong = GT.copy()
     wrong[:, 2] += 1.0  # 57 degrees off
@@ -72,7 +72,7 @@ def test_eval_grasp_files_with_a_split(tmp_path, capsys):
     pred.write_text(json.dumps(predictions))
     out = tmp_path / "record.json"
     assert main(["eval", "grasp-files", str(pred), str(tmp_path / "data"), "--split", str(split),
-                 "--output", str(out)]) == 0  # fmt: skip
+                 "--out", str(out)]) == 0  # fmt: skip
     record = json.loads(out.read_text())
     expected = sum(1 for i in range(len(val) - 1) if i % 2)
     assert record["n"] == len(val) and record["correct"] == expected
@@ -89,14 +89,14 @@ def test_eval_grasp_files_cornell_text_without_split(tmp_path):
         write_rectangles(pred / f"{stem}cpos.txt", GT[::-1])
     out = tmp_path / "r.json"
     args = ["eval", "grasp-files", str(pred), str(tmp_path / "data"), "--pred-format", "cornell"]
-    assert main([*args, "--output", str(out)]) == 0
+    assert main([*args, "--out", str(out)]) == 0
     assert json.loads(out.read_text())["accuracy"] == pytest.approx(1.0)
 
 
 def test_bench_rectangle_metric_writes_a_record(tmp_path):
     out = tmp_path / "bench.json"
     args = ["bench", "rectangle-metric", "--images", "30", "--raster-images", "3"]
-    assert main([*args, "--repeats", "1", "--output", str(out)]) == 0
+    assert main([*args, "--repeats", "1", "--out", str(out)]) == 0
     record = json.loads(out.read_text())
     assert record["kind"] == "bench.rectangle_metric"
     assert record["exact_iou"]["pairs"] == 30 * 5 * 8
@@ -114,7 +114,7 @@ def test_split_object_wise_jacquard_names(tmp_path):
             write_image(root / f"{view}_{obj}_RGB.png", np.zeros((8, 8, 3), np.uint8))
     out = tmp_path / "s.json"
     args = ["split", str(root), "--format", "jacquard", "--kind", "kfold", "--folds", "3"]
-    assert main([*args, "--object-wise", "--output", str(out)]) == 0
+    assert main([*args, "--object-wise", "--out", str(out)]) == 0
     for fold in json.loads(out.read_text())["folds"]:
         assert len({stem.split("_")[1] for stem in fold["val"]}) == 1
         assert len(fold["val"]) == 3

@@ -18,7 +18,10 @@ def configure(parser: argparse.ArgumentParser) -> None:
         "--workers", type=int, nargs="+", default=[1, 2], help="worker counts (default 1 2)"
     )
     parser.add_argument(
-        "--out", default="bench-convert.json", help="the JSON record (default bench-convert.json)"
+        "--out",
+        default="runs/bench/convert.json",
+        metavar="PATH",
+        help="the JSON record (default runs/bench/convert.json)",
     )
 
 

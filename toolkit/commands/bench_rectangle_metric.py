@@ -18,10 +18,10 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--repeats", type=int, default=3, help="timed runs; the median is kept")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument(
-        "--output",
-        default="bench-rectangle-metric.json",
+        "--out",
+        default="runs/bench/rectangle-metric.json",
         metavar="PATH",
-        help="JSON record to write (default bench-rectangle-metric.json)",
+        help="JSON record to write (default runs/bench/rectangle-metric.json)",
     )
 
 
@@ -40,7 +40,7 @@ def run(args: argparse.Namespace) -> int:
         seed=args.seed,
         repeats=max(args.repeats, 1),
     )
-    path = write_record(args.output, make_record("bench.rectangle_metric", **fields))
+    path = write_record(args.out, make_record("bench.rectangle_metric", **fields))
     exact, raster = fields["exact_iou"], fields["raster_iou"]
     batched = fields["exact_iou_batched"]
     print(f"exact IoU       {exact['pairs_per_s']:12,.0f} pairs/s (one N x M matrix per image)")

@@ -29,7 +29,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
         help="iou, or cornell: overlap / predicted area > --overlap-threshold",
     )
     parser.add_argument("--overlap-threshold", type=float, default=0.5)
-    parser.add_argument("--output", default="eval-grasps.json", metavar="PATH")
+    parser.add_argument("--out", default="eval-grasps.json", metavar="PATH")
     parser.add_argument("--max-pixels", type=int)
     parser.add_argument("--allow-outside-root", action="store_true")
 
@@ -85,7 +85,7 @@ def run(args: argparse.Namespace) -> int:
         subset=args.subset if args.split else "all",
         **extra,
     )
-    path = write_record(args.output, record)
+    path = write_record(args.out, record)
     if extra["missing"]:
         print(
             f"warning: {len(extra['missing'])} images have no prediction (scored wrong)",

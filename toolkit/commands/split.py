@@ -37,7 +37,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
         action="store_true",
         help="the reference code's split: last files in sorted order (NOT object-disjoint)",
     )
-    parser.add_argument("--output", default="split.json", metavar="PATH", help="(split.json)")
+    parser.add_argument("--out", default="split.json", metavar="PATH", help="(split.json)")
     parser.add_argument("--lists", metavar="DIR", help="also write train.txt / val.txt here")
     parser.add_argument("--allow-outside-root", action="store_true")
 
@@ -100,7 +100,7 @@ def run(args: argparse.Namespace) -> int:
     for warning in caught:
         print(f"warning: {warning.message}", file=sys.stderr)
     how.update(dataset=args.dataset or args.stems, format=args.source_format, object_ids=source)
-    path = splits.write_split(args.output, folds, **how)
+    path = splits.write_split(args.out, folds, **how)
     if args.lists:
         splits.write_split_lists(args.lists, folds)
     for index, (train, val) in enumerate(folds):

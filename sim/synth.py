@@ -1,0 +1,367 @@
+"""`semgrasp synth`: densely cluttered scenes made with SAPIEN, written as a dataset.
+
+For each scene: draw objects from the catalogue, settle them on the table (`clutter_scene`),
+vary lighting and the table's look, render RGB, depth and segmentation from a top-down camera
+and from random oblique cameras, label grasps from each object's geometry (`grasp_labels`),
+optionally execute every label in physics (`grasp_validation`; failures become the image's
+`negative_grasps`), and write every view as one `Sample` through the VOC and COCO writers
+into one folder:
+
+    OUT/JPEGImages/<stem>.jpg            OUT/SegmentationClass/<stem>.png (palette, VOC ids)
+    OUT/SegmentationObject/<stem>.png    OUT/ImageSets/Segmentation/{train,val,trainval}.txt
+    OUT/class_names.txt                  OUT/annotations.json (COCO, per-instance "grasps")
+    OUT/depth/<stem>.tiff (float32, m)   OUT/cameras/<stem>.json (K, T_world_camera, scene)
+    OUT/synth.json (the record: preset, seed, size, counts, grasp trials, timing)
+    OUT/preview/<stem>.png (with --preview N: image | class map | grasps of the first scenes)
+
+Stems are ``<preset>_<scene:05d>_<view>`` (view ``t`` = top-down, ``o1``, ``o2``… oblique).
+Scenes are independent: scene `i` draws from ``default_rng([seed, i])``, so the output is
+byte-identical for the same arguments whatever the number of workers. Views of one scene
+share objects, so the train/val split is made by scene: no scene is on both sides.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import shutil
+import time
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from semgrasp.atomic import atomic_write_json, atomic_write_text
+from semgrasp.datasets.catalogue import Catalogue, load_catalogue
+from semgrasp.datasets.sample import BACKGROUND, Instance, Sample, empty_grasps
+from semgrasp.datasets.visualise import sample_panel
+from semgrasp.errors import SemgraspError
+from semgrasp.image_io import write_depth, write_image
+from semgrasp.sim.camera_geometry import look_at, top_down
+
+
+@dataclass(frozen=True)
+class Preset:
+    """How a preset's scenes look. Lengths in metres, angles in degrees.
+
+    `layout`: ``dense``, ``discrete`` or ``mixed`` (even scenes dense, odd discrete);
+    `objects`: inclusive range of objects dropped; `oblique_views`: views besides the
+    top-down one; `camera_height`: top-down height range; `oblique_elevation` and
+    `oblique_distance`: ranges for the oblique cameras, aimed near the table centre.
+    """
+
+    name: str
+    layout: str
+    objects: tuple[int, int]
+    oblique_views: int
+    size: tuple[int, int]
+    camera_height: tuple[float, float] = (0.38, 0.5)
+    oblique_elevation: tuple[float, float] = (45.0, 70.0)
+    oblique_distance: tuple[float, float] = (0.4, 0.55)
+    fovy_deg: float = 50.0
+
+
+PRESETS = {
+    preset.name: preset
+    for preset in (
+        Preset("dense", "dense", (8, 14), 2, (640, 480)),
+        Preset("discrete", "discrete", (3, 8), 2, (640, 480)),
+        Preset("demo", "mixed", (4, 9), 1, (160, 120)),
+    )
+}
+
+
+def scene_layout(preset: Preset, scene: int) -> str:
+    if preset.layout == "mixed":
+        return "dense" if scene % 2 == 0 else "discrete"
+    return preset.layout
+
+
+def camera_poses(preset: Preset, rng: np.random.Generator) -> list[tuple[str, np.ndarray]]:
+    """The scene's views: ("t", top-down) then ("o1", oblique)… as T_world_camera poses."""
+    centre = rng.uniform(-0.03, 0.03, 2)
+    views = [
+        ("t", top_down(centre, rng.uniform(*preset.camera_height), rng.uniform(-math.pi, math.pi)))
+    ]
+    for index in range(preset.oblique_views):
+        elevation = math.radians(rng.uniform(*preset.oblique_elevation))
+        azimuth = rng.uniform(0.0, 2 * math.pi)
+        distance = rng.uniform(*preset.oblique_distance)
+        eye = np.array(
+            [
+                distance * math.cos(elevation) * math.cos(azimuth),
+                distance * math.cos(elevation) * math.sin(azimuth),
+                distance * math.sin(elevation),
+            ]
+        )
+        target = np.array([*rng.uniform(-0.04, 0.04, 2), 0.0])
+        views.append((f"o{index + 1}", look_at(eye, target)))
+    return views
+
+
+class SceneGenerator:
+    """Makes the samples of one scene at a time; holds the renderer (one per process).
+
+    With `validate_grasps`, every grasp label of every view is executed in physics
+    (`semgrasp.sim.grasp_validation`): successes stay in `Instance.grasps`, failures go to
+    `Sample.negative_grasps`, and ``sample.meta["grasp_trials"]`` / ``["grasp_successes"]``
+    count them.
+    """
+
+    def __init__(
+        self,
+        preset: Preset,
+        size: tuple[int, int],
+        seed: int,
+        catalogue: Catalogue,
+        *,
+        validate_grasps: bool = False,
+    ) -> None:
+        from semgrasp.sim.clutter_scene import ClutterRenderer
+
+        self.preset, self.size, self.seed, self.catalogue = preset, size, seed, catalogue
+        self.validate_grasps = validate_grasps
+        self.renderer = ClutterRenderer(size[0], size[1], math.radians(preset.fovy_deg))
+        self.class_names = [BACKGROUND, *catalogue.class_names]
+
+    def scene(self, index: int) -> list[Sample]:
+        from semgrasp.sim.clutter_scene import initial_poses, settle
+        from semgrasp.sim.grasp_labels import view_grasps
+        from semgrasp.sim.grasp_validation import validate_labels
+
+        rng = np.random.default_rng([self.seed, index])
+        layout = scene_layout(self.preset, index)
+        count = int(rng.integers(self.preset.objects[0], self.preset.objects[1] + 1))
+        classes = rng.integers(len(self.catalogue.classes), size=count)
+        objects = [self.catalogue.sample(int(c), rng) for c in classes]
+        poses, placed = initial_poses(objects, layout, rng)
+        objects = [o for o, p in zip(objects, placed, strict=True) if p]
+        settled = settle(objects, poses[placed])
+        keep = settled.on_table
+        objects = [o for o, k in zip(objects, keep, strict=True) if k]
+        object_poses = settled.poses[keep]
+        self.renderer.set_environment(rng)
+        self.renderer.set_objects(objects, object_poses, rng)
+        samples = []
+        for view_name, camera in camera_poses(self.preset, rng):
+            view = self.renderer.render(camera)
+            validation = {}
+            negatives = empty_grasps()
+            if self.validate_grasps:
+                labels, trials = view_grasps(objects, object_poses, view, with_trials=True)
+                grasps, failed = validate_labels(objects, object_poses, labels, trials)
+                negatives = np.concatenate([empty_grasps(), *failed])
+                validation = {
+                    "grasp_trials": int(sum(len(g) for g in labels)),
+                    "grasp_successes": int(sum(len(g) for g in grasps)),
+                }
+            else:
+                grasps = view_grasps(objects, object_poses, view)
+            stem = f"{self.preset.name}_{index:05d}_{view_name}"
+            instances, semantic = [], np.zeros(view.objects.shape, np.uint8)
+            instance_map = np.zeros(view.objects.shape, np.uint16)
+            for number, obj in enumerate(objects, start=1):
+                mask = view.objects == number
+                if not mask.any():
+                    continue
+                instance_id = len(instances) + 1
+                semantic[mask] = obj.class_id
+                instance_map[mask] = instance_id
+                instances.append(
+                    Instance(
+                        mask=mask,
+                        class_id=obj.class_id,
+                        instance_id=instance_id,
+                        grasps=grasps[number - 1],
+                        attributes={"object": number - 1},
+                    )
+                )
+            samples.append(
+                Sample(
+                    stem=stem,
+                    image=view.rgb,
+                    depth=view.depth,
+                    semantic=semantic,
+                    instances=instances,
+                    class_names=self.class_names,
+                    instance_map=instance_map,
+                    negative_grasps=negatives,
+                    source=f"synth:{self.preset.name}:{self.seed}:{index}",
+                    meta={
+                        "camera": {"K": view.K.tolist(), "T_world_camera": view.pose.tolist()},
+                        "scene": index,
+                        "view": view_name,
+                        "layout": layout,
+                        "settle_steps": settled.steps,
+                        **validation,
+                        "objects": [
+                            {"class": o.class_name, "pose": p.tolist()}
+                            for o, p in zip(objects, object_poses, strict=True)
+                        ],
+                    },
+                )
+            )
+        return samples
+
+
+def _scene_worker(args: tuple) -> tuple[SceneGenerator, dict[str, Any], Path]:
+    """This process's generator and writers, made on first use: each worker process renders
+    with its own SAPIEN scene (none is made before the workers fork)."""
+    from semgrasp.datasets.convert import worker_state
+    from semgrasp.datasets.formats import writer_class
+
+    state = worker_state()
+    if "generator" not in state:
+        preset, size, seed, catalogue_path, out, writer_names, validate_grasps = args
+        generator = SceneGenerator(
+            preset, size, seed, load_catalogue(catalogue_path), validate_grasps=validate_grasps
+        )
+        writers = {name: writer_class(name)(out, generator.class_names) for name in writer_names}
+        state.update(generator=generator, writers=writers, out=Path(out))
+    return state["generator"], state["writers"], state["out"]
+
+
+def _write_scene(index: int) -> list[tuple[str, dict[str, Any]]]:
+    from semgrasp.datasets.convert import worker_state
+
+    state = worker_state()
+    generator, writers, out = _scene_worker(state["args"])
+    parts = []
+    for sample in generator.scene(index):
+        if index < state["preview"]:
+            write_image(out / "preview" / f"{sample.stem}.png", sample_panel(sample))
+        part = {name: writer.write(sample) for name, writer in writers.items()}
+        write_depth(out / "depth" / f"{sample.stem}.tiff", sample.depth)
+        atomic_write_json(
+            out / "cameras" / f"{sample.stem}.json",
+            {
+                **sample.meta["camera"],
+                "scene": sample.meta["scene"],
+                "view": sample.meta["view"],
+                "layout": sample.meta["layout"],
+                "objects": sample.meta["objects"],
+            },
+        )
+        part["instances"] = len(sample.instances)
+        part["grasps"] = int(sum(len(i.grasps) for i in sample.instances))
+        part["negative_grasps"] = len(sample.negative_grasps)
+        part["grasp_trials"] = sample.meta.get("grasp_trials", 0)
+        parts.append((sample.stem, part))
+    return parts
+
+
+@dataclass
+class SynthSummary:
+    out: str
+    preset: str
+    scenes: int
+    seed: int
+    size: tuple[int, int]
+    images: int
+    instances: int
+    grasps: int
+    seconds: float
+    workers: int
+    validate_grasps: bool = False
+    grasp_trials: int = 0
+    negative_grasps: int = 0
+
+    def to_json(self) -> dict[str, Any]:
+        return asdict(self)
+
+
+def _scene_split(
+    parts: list[tuple[str, dict[str, Any]]], val_fraction: float, seed: int
+) -> tuple[list[str], list[str]]:
+    from semgrasp.datasets.splits import object_wise_split
+
+    stems = [stem for stem, _ in parts]
+    scenes = {stem: stem.rsplit("_", 1)[0] for stem in stems}
+    if val_fraction <= 0 or len(set(scenes.values())) < 2:
+        return sorted(stems), []
+    return object_wise_split(stems, scenes, val_fraction, seed)
+
+
+def generate(
+    out: str | Path,
+    preset: str | Preset = "demo",
+    *,
+    scenes: int = 10,
+    seed: int = 0,
+    size: tuple[int, int] | None = None,
+    workers: int = 1,
+    val_fraction: float = 0.2,
+    catalogue: str | Path | None = None,
+    overwrite: bool = False,
+    preview: int = 0,
+    validate_grasps: bool = False,
+    progress=None,
+) -> SynthSummary:
+    """Generate `scenes` scenes of `preset` into `out`; `size` is (width, height) in pixels.
+
+    With `validate_grasps`, every grasp label is executed in physics; successes are written as
+    the instances' grasps, failures as the images' negative grasps, and the record counts
+    the trials (`grasp_trials`; successes are `grasps`, failures `negative_grasps`).
+
+    The views of the first `preview` scenes are also drawn to ``OUT/preview/<stem>.png``
+    (image | class map | grasps).
+    """
+    from semgrasp.datasets.convert import parallel_map
+    from semgrasp.datasets.formats import writer_class
+
+    spec = PRESETS[preset] if isinstance(preset, str) else preset
+    size = tuple(size or spec.size)
+    out = Path(out)
+    if out.exists() and any(out.iterdir()):
+        if not overwrite:
+            raise SemgraspError(f"{out} is not empty (pass --overwrite to replace it)")
+        shutil.rmtree(out)
+    start = time.perf_counter()
+    catalogue_path = None if catalogue is None else str(catalogue)
+    class_names = [BACKGROUND, *load_catalogue(catalogue_path).class_names]
+    writer_names = ("voc", "coco")
+    writers = {
+        name: writer_class(name)(
+            out, class_names, **({"val_fraction": 0.0} if name == "voc" else {})
+        )
+        for name in writer_names
+    }
+    for writer in writers.values():
+        writer.prepare()
+    state = {
+        "args": (spec, size, seed, catalogue_path, str(out), writer_names, validate_grasps),
+        "preview": preview,
+    }
+    parts: list[tuple[str, dict[str, Any]]] = []
+    scene_parts = parallel_map(
+        _write_scene, list(range(scenes)), workers=workers, state=state, spawn=True
+    )
+    for done, one_scene in enumerate(scene_parts, start=1):
+        parts.extend(one_scene)
+        if progress is not None:
+            progress(done, scenes)
+    for name, writer in writers.items():
+        writer.finish([(stem, part[name]) for stem, part in parts])
+    train, val = _scene_split(parts, val_fraction, seed)
+    folder = out / "ImageSets" / "Segmentation"
+    for name, members in (("train", train), ("val", val)):
+        atomic_write_text(folder / f"{name}.txt", "".join(f"{stem}\n" for stem in members))
+    summary = SynthSummary(
+        out=str(out),
+        preset=spec.name,
+        scenes=scenes,
+        seed=seed,
+        size=size,
+        images=len(parts),
+        instances=sum(p["instances"] for _, p in parts),
+        grasps=sum(p["grasps"] for _, p in parts),
+        seconds=round(time.perf_counter() - start, 3),
+        workers=workers,
+        validate_grasps=validate_grasps,
+        grasp_trials=sum(p["grasp_trials"] for _, p in parts),
+        negative_grasps=sum(p["negative_grasps"] for _, p in parts),
+    )
+    record = {"kind": "synth", **summary.to_json(), "preset_spec": asdict(spec)}
+    atomic_write_text(out / "synth.json", json.dumps(record, indent=2) + "\n")
+    return summary
