@@ -56,7 +56,7 @@ esac
 echo "deb $mirror $suite main" > "$work/sources.list"
 aptopts=(-o "Dir::Etc::sourcelist=$work/sources.list" -o "Dir::Etc::sourceparts=-"
          -o "Dir::State::Lists=$work/lists" -o "Dir::Cache=$work/cache"
-         -o "APT::Get::List-Cleanup=0" -o "Debug::NoLocking=1")
+         -o "APT::Get::List-Cleanup=0" -o "Debug::NoLocking=1" -o "APT::Sandbox::User=root")
 echo "vulkan: downloading $pkg from $mirror"
 apt-get "${aptopts[@]}" update -qq
 (cd "$work/deb" && rm -f ./*.deb && apt-get "${aptopts[@]}" download "$pkg")
