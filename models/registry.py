@@ -85,7 +85,11 @@ def model_info(name: str) -> ModelInfo:
     return _REGISTRY[name]
 
 
-def build_model(name: str, num_classes: int, **options: Any) -> nn.Module:
-    """Build the registered model `name` with `num_classes` outputs and builder options."""
+def build_model(name: str, num_classes: int | None = None, **options: Any) -> nn.Module:
+    """Build the registered model `name` with `num_classes` outputs and builder options.
+
+    Grasp networks (task ``"grasp"``) have fixed map heads and take no `num_classes`.
+    """
     info = model_info(name)
-    return info.builder(num_classes=num_classes, **{**info.defaults, **options})
+    classes = {} if num_classes is None else {"num_classes": num_classes}
+    return info.builder(**classes, **{**info.defaults, **options})

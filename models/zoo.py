@@ -42,3 +42,72 @@ def improved_deeplabv3plus(num_classes: int, **options: Any) -> nn.Module:
     if "backbone" in options:
         raise ValueError("improved_deeplabv3plus always uses mobilenet_v2 (see deeplabv3plus)")
     return build_deeplabv3plus(num_classes, backbone="mobilenet_v2", **options)
+
+
+# ---- grasp networks (issue #7): output N×4×H×W maps (quality, cos 2θ, sin 2θ, width) -------
+# Parameter counts measured from built models (tests/models/test_grasp_networks.py checks them).
+
+
+def _grasp_input(channels: int, size: int, divisible_by: int) -> dict[str, Any]:
+    from semgrasp.datasets.grasp_dataset import INPUT_CHANNELS
+
+    return {
+        "channels": channels,
+        "order": "depth, R, G, B, mask (as chosen by the grasp data's `inputs`: "
+        + ", ".join(f"{k}={v}" for k, v in INPUT_CHANNELS.items())
+        + ")",
+        "range": "depth: (d − median) / depth_scale clipped to ±1; RGB: x/255 − 0.5; mask 0/1",
+        "reference_size": (size, size),
+        "divisible_by": divisible_by,
+    }
+
+
+def _no_classes(num_classes: int | None) -> None:
+    if num_classes not in (None, 0):
+        raise ValueError("grasp networks have four fixed map heads; num_classes does not apply")
+
+
+@register_model(
+    "grconvnet",
+    task="grasp",
+    summary="GR-ConvNet: 3 conv + 5 residual blocks + 3 transposed conv, heads quality / "
+    "cos 2θ / sin 2θ / width; options input_channels, channel_size, dropout",
+    input=_grasp_input(4, 224, 1),
+    defaults={"input_channels": 4, "channel_size": 32, "dropout": 0.0},
+    reference={"input_channels": 4, "channel_size": 32, "size": 224, "params": 1_900_900},
+)
+def grconvnet(num_classes: int | None = None, **options: Any) -> nn.Module:
+    from semgrasp.models.grconvnet import GRConvNet
+
+    _no_classes(num_classes)
+    return GRConvNet(**options)
+
+
+@register_model(
+    "ggcnn",
+    task="grasp",
+    summary="GG-CNN: 3 strided conv + 3 transposed conv, no batch norm, 2×2 heads (depth in)",
+    input=_grasp_input(1, 300, 1),
+    defaults={"input_channels": 1},
+    reference={"input_channels": 1, "size": 300, "params": 62_420},
+)
+def ggcnn(num_classes: int | None = None, **options: Any) -> nn.Module:
+    from semgrasp.models.ggcnn import GGCNN
+
+    _no_classes(num_classes)
+    return GGCNN(**options)
+
+
+@register_model(
+    "ggcnn2",
+    task="grasp",
+    summary="GG-CNN2: conv + max-pool encoder, dilated convs, bilinear upsampling, 1×1 heads",
+    input=_grasp_input(1, 300, 1),
+    defaults={"input_channels": 1},
+    reference={"input_channels": 1, "size": 300, "params": 66_676},
+)
+def ggcnn2(num_classes: int | None = None, **options: Any) -> nn.Module:
+    from semgrasp.models.ggcnn import GGCNN2
+
+    _no_classes(num_classes)
+    return GGCNN2(**options)

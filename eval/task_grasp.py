@@ -1,0 +1,96 @@
+"""Task-oriented grasp scoring in clutter: does the method grasp the object it was asked for?
+
+For each image and each target class present in it with grasp labels, every method predicts
+one grasp (``.predict(rgb, depth, target)``-style, a `semgrasp.task_grasp_pipeline.GraspResult`).
+A prediction counts only if it matches (rectangle metric: angle < 30°, IoU > 0.25, top-1) a
+ground-truth rectangle of an instance **of the target class**; a grasp on another object, or no
+grasp, is wrong. `TaskGraspMetric` accumulates per method (``update`` / ``compute`` /
+``record``); `task_queries` lists the (image, target) pairs of a sample.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping, Sequence
+from typing import Any
+
+import numpy as np
+
+from semgrasp.datasets.sample import Sample, as_grasps
+
+
+def task_queries(sample: Sample) -> list[tuple[str, np.ndarray, np.ndarray, tuple[float, ...]]]:
+    """``(target class, its ground-truth grasps (N, 5), its H×W mask, the box (x, y, w, h) of
+    its largest instance)`` for each class present in `sample` with grasp labels."""
+    queries = []
+    for class_id in sorted({inst.class_id for inst in sample.instances}):
+        members = [inst for inst in sample.instances if inst.class_id == class_id]
+        grasps = np.concatenate([as_grasps(inst.grasps) for inst in members])
+        if not len(grasps):
+            continue
+        mask = np.logical_or.reduce([inst.mask for inst in members])
+        largest = max(members, key=lambda inst: int(inst.mask.sum()))
+        queries.append((sample.class_names[class_id], grasps, mask, largest.mask_bbox()))
+    return queries
+
+
+class TaskGraspMetric:
+    """Target-object accuracy per method (module docstring), with absent-grasp reasons."""
+
+    def __init__(self) -> None:
+        from semgrasp.eval.rectangle_metric import RectangleMetric
+
+        self._metric = RectangleMetric
+        self.metrics: dict[str, Any] = {}
+        self.no_grasp: dict[str, int] = {}
+        self.times: dict[str, list[float]] = {}
+
+    def update(self, method: str, result: Any, gt: np.ndarray, *, image_id: Any) -> bool:
+        metric = self.metrics.setdefault(method, self._metric())
+        self.no_grasp.setdefault(method, 0)
+        if result.grasp is None:
+            self.no_grasp[method] += 1
+            pred, scores = np.zeros((0, 5)), None
+        else:
+            pred, scores = np.asarray(result.grasp)[None], None
+        self.times.setdefault(method, []).append(float(result.times.get("total", 0.0)))
+        return bool(metric.update(pred, scores, gt, image_id=image_id))
+
+    def compute(self) -> dict[str, dict[str, Any]]:
+        """{method: accuracy, n, correct, no_grasp (queries without a grasp), median_ms}."""
+        out = {}
+        for method, metric in self.metrics.items():
+            result = metric.compute()
+            out[method] = {
+                "accuracy": result["accuracy"],
+                "n": result["n"],
+                "correct": result["correct"],
+                "no_grasp": self.no_grasp[method],
+                "median_ms": float(np.median(self.times[method]) * 1000.0),
+                "per_query": {str(k): v for k, v in result["per_image"].items()},
+            }
+        return out
+
+    def record(self, **fields: Any) -> dict[str, Any]:
+        from semgrasp.records import make_record
+
+        return make_record("eval.task_grasp", **fields, methods=self.compute())
+
+
+def evaluate_task_grasp(
+    source: Sequence[Sample],
+    methods: Mapping[str, Callable[[Sample, str, np.ndarray, tuple[float, ...]], Any]],
+) -> TaskGraspMetric:
+    """Score every method on every (image, target) query of `source`.
+
+    A method is called as ``method(sample, target, gt_mask, gt_box)`` (ground truth only for
+    the box and oracle rows; the others ignore it) and returns a `GraspResult`.
+    """
+    metric = TaskGraspMetric()
+    for index in range(len(source)):
+        sample = source[index]
+        sample.load_image()
+        for target, grasps, mask, box in task_queries(sample):
+            for name, method in methods.items():
+                result = method(sample, target, mask, box)
+                metric.update(name, result, grasps, image_id=f"{sample.stem}:{target}")
+    return metric

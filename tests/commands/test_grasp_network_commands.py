@@ -1,0 +1,176 @@
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).parents[1] / "models"))
+from grasp_scenes import make_scene  # noqa: E402
+
+from semgrasp.cli import main  # noqa: E402
+from semgrasp.engine import Engine  # noqa: E402
+from semgrasp.grasp_task import GraspTask, grasp_config  # noqa: E402
+from semgrasp.image_io import write_depth, write_image  # noqa: E402
+
+
+def test_predict_grasp_writes_json_and_figure_and_bench_pipeline_runs(tmp_path):
+    cfg = grasp_config(
+        "quick",
+        [
+            "data.size=64",
+            "model.options={channel_size: 8}",
+            "train.phases=[{epochs: 1, batch_size: 4}]",
+        ],
+    )
+    scenes = [make_scene(i) for i in range(4)]
+    Engine(cfg, GraspTask(cfg, train_source=scenes, val_source=scenes[:1]), tmp_path / "run").fit()
+    checkpoint = tmp_path / "run" / "checkpoints" / "last.pt"
+    write_image(tmp_path / "scene.png", scenes[0].image)
+    write_depth(tmp_path / "scene.tiff", scenes[0].depth)
+    out = tmp_path / "grasp.json"
+    code = main(
+        [
+            "predict",
+            "grasp",
+            str(tmp_path / "scene.png"),
+            "--depth",
+            str(tmp_path / "scene.tiff"),
+            "--grasp",
+            str(checkpoint),
+            "--mask-mode",
+            "none",
+            "--out",
+            str(out),
+        ]
+    )
+    assert code == 0
+    saved = json.loads(out.read_text())
+    assert saved["legacy_gt_crop"] is False and set(saved["times_s"]) >= {"grasp_net", "total"}
+    assert (saved["grasp"] is None) == (saved["reason"] is not None)
+    assert out.with_suffix(".png").stat().st_size > 0
+    bench = tmp_path / "bench.json"
+    code = main(
+        [
+            "bench",
+            "pipeline",
+            "--grasp",
+            str(checkpoint),
+            "--size",
+            "64x48",
+            "--seg-size",
+            "64",
+            "--repeats",
+            "2",
+            "--warmup",
+            "1",
+            "--out",
+            str(bench),
+        ]
+    )
+    assert code == 0
+    stages = json.loads(bench.read_text())["stages"]
+    assert stages["GR-ConvNet alone"]["segmentation"]["median_ms"] < 1.0
+    assert np.isfinite(stages["mask-guided (blank)"]["total"]["median_ms"])
+
+
+def test_train_eval_and_task_grasp_commands_on_a_clutter_folder(tmp_path, capsys):
+    from grasp_scenes import write_clutter_folder
+
+    data = write_clutter_folder(tmp_path / "data")
+    common = [
+        "data.size=64",
+        "model.options={channel_size: 8}",
+        "train.phases=[{epochs: 1, batch_size: 3}]",
+    ]
+    assert (
+        main(
+            [
+                "train",
+                "grasp",
+                "--data",
+                str(data),
+                "--name",
+                "g",
+                "--runs-dir",
+                str(tmp_path / "runs"),
+                *common,
+            ]
+        )
+        == 0
+    )
+    assert (
+        main(
+            [
+                "train",
+                "grasp",
+                "--data",
+                str(data),
+                "--name",
+                "c",
+                "--mask-mode",
+                "channel",
+                "--runs-dir",
+                str(tmp_path / "runs"),
+                "--legacy-gt-crop",
+                *common,
+            ]
+        )
+        == 0
+    )
+    grasp = tmp_path / "runs" / "g" / "checkpoints" / "last.pt"
+    channel = tmp_path / "runs" / "c" / "checkpoints" / "last.pt"
+    out = tmp_path / "eval.json"
+    assert (
+        main(
+            [
+                "eval",
+                "grasp",
+                "--checkpoint",
+                str(grasp),
+                "--data",
+                str(data),
+                "--split",
+                "object",
+                "--folds",
+                "3",
+                "--out",
+                str(out),
+            ]
+        )
+        == 0
+    )
+    record = json.loads(out.read_text())
+    assert len(record["folds"]) == 3 and record["same_checkpoint_all_folds"] is True
+    assert sum(fold["n"] for fold in record["folds"]) == 9
+    assert record["legacy_gt_crop"] is False
+    assert record["folds"][0]["latency"]["network"]["median_ms"] > 0
+    task = tmp_path / "task.json"
+    assert (
+        main(
+            [
+                "eval",
+                "task-grasp",
+                "--data",
+                str(data),
+                "--grasp",
+                str(grasp),
+                "--channel-grasp",
+                str(channel),
+                "--out",
+                str(task),
+            ]
+        )
+        == 0
+    )
+    record = json.loads(task.read_text())
+    assert record["legacy_gt_crop"] is False  # the pipeline never crops about the labels
+    assert record["trained_with_legacy_gt_crop"] == ["channel"]
+    methods = record["methods"]
+    assert set(methods) == {
+        "GR-ConvNet alone",
+        "GR-ConvNet on the ground-truth box",
+        "mask-guided (blank, ground-truth mask: oracle)",
+        "mask-guided (channel, ground-truth mask: oracle)",
+    }
+    assert all(m["n"] == 6 for m in methods.values())  # 3 images × 2 target classes
+    assert "| GR-ConvNet alone |" in task.with_suffix(".md").read_text()

@@ -1,0 +1,104 @@
+import sys
+from pathlib import Path
+
+import pytest
+import torch
+from torch import nn
+
+sys.path.insert(0, str(Path(__file__).parent / "models"))
+from grasp_scenes import CLASSES, make_scene  # noqa: E402
+
+from semgrasp.datasets.grasp_dataset import ViewSettings  # noqa: E402
+from semgrasp.errors import SemgraspError  # noqa: E402
+from semgrasp.eval.task_grasp import evaluate_task_grasp, task_queries  # noqa: E402
+from semgrasp.task_grasp_pipeline import (  # noqa: E402
+    STAGES,
+    BoxCropPipeline,
+    GraspNet,
+    TaskGraspPipeline,
+)
+
+
+class RaisedSurface(nn.Module):
+    """A scripted 'network' for plumbing tests: quality 1 wherever the depth channel says the
+    surface stands above the median (the objects), closing along +x, opening 15 px."""
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        quality = (x[:, :1] > 0.1).float()
+        ones = torch.ones_like(quality)
+        return torch.cat([quality, ones, 0 * ones, 0.1 * ones], dim=1)
+
+
+def net(inputs="rgbd"):
+    return GraspNet(RaisedSurface(), ViewSettings(size=64, inputs=inputs))
+
+
+def segmenter_for(scene):
+    return lambda rgb: scene.semantic  # the scene's own labels stand in for a segmenter
+
+
+@pytest.mark.parametrize("mode", ["blank", "channel"])
+def test_pipeline_grasps_the_target_and_reports_stage_times(mode):
+    scene = make_scene(7, objects=2)
+    inputs = "rgbd-mask" if mode == "channel" else "rgbd"
+    pipeline = TaskGraspPipeline(segmenter_for(scene), net(inputs), mode, class_names=CLASSES)
+    for target, class_id in (("bar", 1), ("block", 2)):
+        result = pipeline.predict(scene.image, scene.depth, target)
+        assert result.found and result.reason is None
+        cx, cy = result.grasp[:2]
+        assert scene.semantic[int(round(cy)), int(round(cx))] == class_id
+        assert result.mask.sum() == (scene.semantic == class_id).sum()
+        assert 0 < result.quality <= 1
+        assert set(result.times) == set(STAGES) and result.times["total"] > 0
+
+
+def test_absent_target_gives_no_grasp_and_a_reason():
+    scene = make_scene(8, objects=1)  # only a bar
+    pipeline = TaskGraspPipeline(segmenter_for(scene), net(), "blank", class_names=CLASSES)
+    result = pipeline.predict(scene.image, scene.depth, "block")
+    assert result.grasp is None and not result.found
+    assert "'block' not found" in result.reason
+    with pytest.raises(SemgraspError, match="not a class"):
+        pipeline.predict(scene.image, scene.depth, "mug")
+
+
+def test_alone_and_box_variants_are_called_the_same_way():
+    scene = make_scene(9, objects=2)
+    alone = TaskGraspPipeline(None, net(), "none")
+    assert alone.predict(scene.image, scene.depth, "bar").found
+    box_of = {"block": scene.instances[1].mask_bbox(), "bar": scene.instances[0].mask_bbox()}
+    boxed = BoxCropPipeline(net(), lambda rgb, depth, target: box_of.get(target))
+    result = boxed.predict(scene.image, scene.depth, "block")
+    x, y, w, h = box_of["block"]
+    assert (
+        x - 0.1 * w <= result.grasp[0] <= x + 1.1 * w
+        and y - 0.1 * h <= result.grasp[1] <= y + 1.1 * h
+    )
+    assert BoxCropPipeline(net(), lambda *a: None).predict(scene.image, scene.depth, "x").reason
+
+
+def test_mask_mode_must_match_the_network_inputs():
+    with pytest.raises(SemgraspError, match="rgbd-mask"):
+        TaskGraspPipeline(None, net("rgbd"), "channel")
+
+
+def test_task_scoring_counts_only_grasps_on_the_target_class():
+    scene = make_scene(10, objects=2)
+    guided = TaskGraspPipeline(segmenter_for(scene), net(), "blank", class_names=CLASSES)
+
+    def on_other(sample, target, mask, box):  # always grasp the *other* class
+        other = "block" if target == "bar" else "bar"
+        return guided.predict(sample.image, sample.depth, other)
+
+    metric = evaluate_task_grasp(
+        [scene],
+        {
+            "guided": lambda s, t, m, b: guided.predict(s.image, s.depth, t),
+            "wrong object": on_other,
+        },
+    )
+    results = metric.compute()
+    assert len(task_queries(scene)) == 2
+    assert results["guided"]["n"] == 2
+    assert results["wrong object"]["correct"] == 0
+    assert results["guided"]["correct"] >= 1
