@@ -163,8 +163,10 @@ def initial_poses(
         for i, obj in enumerate(objects):
             rotation = _resting_rotation(obj, rng)
             footprint = float(np.linalg.norm((np.abs(rotation) @ obj.half_extents)[:2]))
+            # An object wider than the area can only go at its centre (no negative range).
+            bound = max(area_half_size - footprint, 0.0)
             for _ in range(200):
-                xy = rng.uniform(-area_half_size + footprint, area_half_size - footprint, 2)
+                xy = rng.uniform(-bound, bound, 2)
                 if all(np.linalg.norm(xy - c) >= footprint + f + min_gap for c, f in centres):
                     break
             else:
@@ -413,6 +415,11 @@ class ClutterRenderer:
             entity.set_pose(sapien_pose(pose))
             self._objects.append(entity)
             self._id_to_index[entity.per_scene_id] = index + 1
+
+    def move_objects(self, poses: np.ndarray) -> None:
+        """Move the objects shown by `set_objects` to `poses` (N, 4, 4), e.g. from physics."""
+        for entity, pose in zip(self._objects, poses, strict=True):
+            entity.set_pose(sapien_pose(pose))
 
     def render(self, pose: np.ndarray) -> RenderedView:
         """Render from camera pose T_world_camera (optical frame)."""

@@ -61,12 +61,32 @@ COMMANDS: tuple[Command, ...] = (
     Command("bench compare", "semgrasp.commands.bench_compare", "two models timed alternately"),
     Command("bench synth", "semgrasp.commands.bench_synth", "scenes per second of semgrasp synth"),
     Command("augment", "semgrasp.commands.augment", "augmented copies of a dataset"),
+    Command("sim viewpoint", "semgrasp.commands.sim_viewpoint", "viewpoint-adjustment trials"),
+    Command("sim grasp", "semgrasp.commands.sim_grasp", "task-oriented grasp trials in SAPIEN"),
+    Command("sim calibrate", "semgrasp.commands.sim_calibrate", "hand-eye calibration, AX = XB"),
+    Command("sim merge", "semgrasp.commands.sim_merge", "merge the records of trial shards"),
+    Command("train grasp", "semgrasp.commands.train_grasp", "train GR-ConvNet / GG-CNN"),
+    Command("eval grasp", "semgrasp.commands.eval_grasp", "rectangle-metric accuracy per fold"),
+    Command(
+        "eval task-grasp",
+        "semgrasp.commands.eval_task_grasp",
+        "target-object grasp accuracy in clutter: alone, box crop, mask-guided, oracle",
+    ),
+    Command(
+        "predict grasp", "semgrasp.commands.predict_grasp", "the target's grasp as JSON + figure"
+    ),
+    Command(
+        "bench pipeline",
+        "semgrasp.commands.bench_pipeline",
+        "per-stage latency of the task-grasp pipeline against GR-ConvNet alone",
+    ),
 )
 
 GROUPS: dict[str, str] = {
     "bench": "speed and throughput benchmarks, written as JSON records",
     "eval": "score models or prediction files",
     "predict": "run a trained model on images",
+    "sim": "the SAPIEN eye-in-hand scene: viewpoint and grasp trials, hand-eye calibration",
     "train": "train a model with the shared engine",
 }
 

@@ -1,0 +1,393 @@
+"""Task-oriented grasp trials: observe → method → best grasp → 3-D → approach, close, lift, hold.
+
+One trial (`grasp_trial`), after the main paper's section IV-E and Fig. 15:
+
+1. Scene: `GraspSettings.objects` objects of random classes dropped in the preset's layout
+   and settled (``dense``: the synthetic pile of `clutter_scene.initial_poses`; ``stacked``:
+   the same drop over a disc a third as wide, so objects land on one another; ``discrete``:
+   apart). The eye-in-hand camera starts `camera_height` metres above the table centre
+   (placed there through the robot's hand-eye *estimate*).
+2. Target: one object seen by the camera (at least `min_target_pixels` pixels) is drawn at
+   random; its class name is the task.
+3. The method `(rgb, depth, target_class, observation) → result` (registered by name in
+   `semgrasp.sim.grasp_methods`) returns a pixel grasp ``(cx, cy, theta, opening, jaw)`` or None.
+4. Pixel to 3-D (`plan_grasp`): the depth at the grasp centre (median of the valid depths in
+   a 5×5 window), the intrinsics, and equation 15: p_tool = T_tool^cam · p_cam with the
+   *estimated* hand-eye transform, then p_world = T_world_tool · p_tool with the tool pose the
+   robot reads. The closing direction goes the same way; the opening is the predicted width
+   in metres at that depth. The tool goes `grasp_depth` below the seen surface (at most half
+   way down to the table, fingertips at least `table_margin` above it).
+5. Execution with the robot interface: open to the opening, move over the grasp at the
+   start height, turn to the grasp yaw, descend to `approach_height` above the grasp, approach,
+   close, lift `lift` metres, hold `hold_time` seconds.
+6. Outcome: ``success`` when exactly one object rose more than `lift_threshold`, it is of
+   the target class, and it touches both fingers at the end. Failures, checked in this
+   order: ``no_grasp`` (the method found none), ``unreachable`` (no valid depth at the grasp,
+   or the point is off the table), ``wrong_object`` (something other than one object of the
+   target class was lifted), ``collision`` (by the end of the approach, before closing, the
+   hand stopped more than 1 cm short of its goal or pushed an object more than 1 cm),
+   ``slipped`` (something was held between the fingers after closing or rose with the lift,
+   but nothing stayed up to the end of the hold), ``missed`` (the fingers closed on
+   nothing).
+
+Lengths in metres, times in seconds, angles in radians; pixels as in docs/conventions.md.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from semgrasp.sim.clutter_scene import TABLE_HALF_SIZE
+from semgrasp.sim.grasp_methods import METHODS, Method, build_method
+from semgrasp.sim.gripper import DEFAULT_GRIPPER, ParallelGripperSpec
+from semgrasp.sim.robot import Observation, home_pose, tool_pose
+
+FAILURES = ("no_grasp", "unreachable", "wrong_object", "collision", "slipped", "missed")
+PRESETS = {
+    "dense": ("dense", {}),
+    "stacked": ("dense", {"spawn_radius": 0.017}),
+    "discrete": ("discrete", {"area_half_size": 0.14}),
+}
+
+
+@dataclass(frozen=True)
+class GraspSettings:
+    """How grasp trials are run (metres, seconds, pixels); see the module docstring."""
+
+    preset: str = "dense"
+    objects: int = 10
+    size: tuple[int, int] = (320, 240)
+    fovy_deg: float = 50.0
+    camera_height: float = 0.45
+    camera_jitter: float = 0.02
+    min_target_pixels: int = 80
+    grasp_depth: float = 0.03
+    approach_height: float = 0.10
+    approach_time: float = 0.6
+    close_time: float = 0.5
+    lift: float = 0.15
+    lift_time: float = 1.0
+    hold_time: float = 2.0
+    lift_threshold: float = 0.075
+    table_margin: float = 0.002
+    collision_tolerance: float = 0.01
+
+
+@dataclass(frozen=True)
+class GraspPlan:
+    """A pixel grasp turned into a tool motion: the TCP `position` (world), `yaw` of the
+    closing direction about world z, the pad `opening`, and the seen `surface` point."""
+
+    position: np.ndarray
+    yaw: float
+    opening: float
+    surface: np.ndarray
+
+
+# -- pixel grasp → tool motion ---------------------------------------------------------------
+
+
+def plan_grasp(
+    grasp: np.ndarray,
+    observation: Observation,
+    settings: GraspSettings = GraspSettings(),
+    spec: ParallelGripperSpec = DEFAULT_GRIPPER,
+) -> GraspPlan | None:
+    """The tool motion for pixel `grasp` (cx, cy, theta, opening, jaw) seen in
+    `observation`, through its depth, intrinsics and hand-eye estimate (equation 15);
+    None when the depth at the grasp is invalid or the point is off the table."""
+    cx, cy, theta, opening_px = (float(v) for v in np.asarray(grasp)[:4])
+    depth = observation.depth
+    height, width = depth.shape
+    col, row = int(round(cx)), int(round(cy))
+    if not (0 <= col < width and 0 <= row < height):
+        return None
+    window = depth[max(row - 2, 0) : row + 3, max(col - 2, 0) : col + 3]
+    valid = window[np.isfinite(window) & (window > 0)]
+    if valid.size == 0:
+        return None
+    z = float(np.median(valid))
+    K = observation.K
+    p_cam = np.array([(cx - K[0, 2]) / K[0, 0] * z, (cy - K[1, 2]) / K[1, 1] * z, z])
+    # Equation 15: the point in the tool frame is T_tool^cam · p_cam (estimated transform);
+    # the robot's reading of its tool pose then places it in the world (base) frame.
+    x_tool_cam, tool = observation.hand_eye, observation.tool_pose
+    p_tool = x_tool_cam[:3, :3] @ p_cam + x_tool_cam[:3, 3]
+    surface = tool[:3, :3] @ p_tool + tool[:3, 3]
+    # Closing direction: image (cos θ, −sin θ) (θ counter-clockwise on screen, y down).
+    closing_cam = np.array([math.cos(theta), -math.sin(theta), 0.0])
+    closing = tool[:3, :3] @ (x_tool_cam[:3, :3] @ closing_cam)
+    yaw = math.atan2(closing[1], closing[0])
+    half = np.array(TABLE_HALF_SIZE)
+    if np.any(np.abs(surface[:2]) > half) or surface[2] < -0.005:
+        return None
+    opening = min(opening_px * z / float(K[0, 0]), spec.max_opening)
+    height_above = max(float(surface[2]), 0.0)
+    tcp_z = surface[2] - min(settings.grasp_depth, height_above / 2)
+    tcp_z = max(tcp_z, spec.tip_depth + settings.table_margin)
+    return GraspPlan(np.array([surface[0], surface[1], tcp_z]), yaw, opening, surface)
+
+
+def execute_plan(robot, plan: GraspPlan, target_class: str, settings: GraspSettings) -> dict:
+    """Run `plan` with `robot` (an `EyeInHandRobot` with a loaded scene) and judge it; returns
+    ``outcome`` (``success`` or a failure of the module docstring) and what it rests on."""
+    start_poses = robot.object_poses()
+    start_height = float(robot.tool_pose[2, 3])
+    x, y, z = (float(v) for v in plan.position)
+    robot.open(plan.opening)
+    robot.move_to(tool_pose([x, y, start_height], plan.yaw))
+    robot.move_to(tool_pose([x, y, z + settings.approach_height], plan.yaw))
+    goal = tool_pose([x, y, z], plan.yaw)
+    robot.move_to(goal, settings.approach_time)
+    shortfall = float(np.linalg.norm(robot.tool_pose[:3, 3] - goal[:3, 3]))
+    pushed = float(
+        np.max(np.linalg.norm(robot.object_poses()[:, :3, 3] - start_poses[:, :3, 3], axis=1))
+    )
+    robot.close(settings.close_time)
+    held = robot.held()
+    robot.move_to(tool_pose([x, y, z + settings.lift], plan.yaw), settings.lift_time)
+    rose_with_lift = robot.object_poses()[:, 2, 3] - start_poses[:, 2, 3]
+    robot.wait(settings.hold_time)
+    rise = robot.object_poses()[:, 2, 3] - start_poses[:, 2, 3]
+    lifted = [int(i) for i in np.flatnonzero(rise > settings.lift_threshold)]
+    classes = [robot.objects[i].class_name for i in lifted]
+    if len(lifted) == 1 and classes[0] == target_class and lifted[0] in robot.held():
+        outcome = "success"
+    elif lifted and (len(lifted) > 1 or classes[0] != target_class):
+        outcome = "wrong_object"
+    elif shortfall > settings.collision_tolerance or pushed > settings.collision_tolerance:
+        outcome = "collision"
+    elif held or np.any(rose_with_lift > settings.lift_threshold) or lifted:
+        outcome = "slipped"
+    else:
+        outcome = "missed"
+    return {
+        "outcome": outcome,
+        "lifted": lifted,
+        "lifted_classes": classes,
+        "held_after_close": held,
+        "approach_shortfall_m": shortfall,
+        "pushed_before_close_m": pushed,
+        "max_rise_m": float(rise.max()) if rise.size else 0.0,
+    }
+
+
+# -- one trial -------------------------------------------------------------------------------
+
+
+def draw_trial(rgb: np.ndarray, grasp: np.ndarray | None, outcome: str, target: str):
+    """The trial's view with its grasp (green on success, red otherwise) and a caption."""
+    import cv2
+
+    from semgrasp.geometry import to_corners
+    from semgrasp.sim.trial_runner import draw_caption
+
+    canvas = np.ascontiguousarray(rgb.copy())
+    colour = (40, 200, 60) if outcome == "success" else (230, 40, 40)
+    if grasp is not None:
+        corners = np.round(to_corners(np.asarray(grasp, float).reshape(1, 5))[0]).astype(np.int32)
+        cv2.polylines(canvas, [corners], True, colour, 2, cv2.LINE_AA)
+        for a, b in ((1, 2), (3, 0)):
+            cv2.line(canvas, tuple(map(int, corners[a])), tuple(map(int, corners[b])), colour, 3)
+    draw_caption(canvas, f"{target}: {outcome}", colour)
+    return canvas
+
+
+def grasp_trial(
+    index: int,
+    seed: int,
+    settings: GraspSettings,
+    method: Method,
+    robot,
+    catalogue,
+    *,
+    keep_image: bool = False,
+) -> dict[str, Any]:
+    """Run trial `index` of a run seeded `seed` (module docstring); returns its result as a
+    JSON-ready dict (with ``"figure"``, the drawn view, when `keep_image`)."""
+    from semgrasp.sim.trial_runner import scene_objects, settled_scene
+
+    start = time.perf_counter()
+    rng = np.random.default_rng([seed, index])
+    layout, options = PRESETS[settings.preset]
+    objects, poses = settled_scene(
+        scene_objects(catalogue, settings.objects, rng), layout, rng, **options
+    )
+    jitter = rng.uniform(-settings.camera_jitter, settings.camera_jitter, 2)
+    home = home_pose(jitter, settings.camera_height, robot.hand_eye, rng.uniform(-math.pi, math.pi))
+    robot.load_scene(objects, poses, home, rng)
+    observation = robot.observe()
+    ids, counts = np.unique(observation.segmentation, return_counts=True)
+    seen = [
+        int(i) - 1
+        for i, c in zip(ids, counts, strict=True)
+        if i > 0 and c >= settings.min_target_pixels
+    ]
+    result: dict[str, Any] = {"index": index, "objects": len(objects)}
+    if not seen:
+        result.update(outcome="no_target", success=False, trial_s=time.perf_counter() - start)
+        return result
+    target_object = int(rng.choice(seen))
+    target = objects[target_object].class_name
+    detect_start = time.perf_counter()
+    prediction = method(observation.rgb, observation.depth, target, observation)
+    detection_s = time.perf_counter() - detect_start
+    grasp = None if prediction.grasp is None else np.asarray(prediction.grasp, float)
+    result.update(
+        target_class=target,
+        target_object=target_object,
+        detection_s=detection_s,
+        method_times=dict(getattr(prediction, "times", {}) or {}),
+        grasp_px=None if grasp is None else grasp.tolist(),
+        quality=float(getattr(prediction, "quality", 0.0) or 0.0),
+    )
+    if grasp is None:
+        result.update(outcome="no_grasp", reason=getattr(prediction, "reason", None))
+    else:
+        plan = plan_grasp(grasp, observation, settings, robot.spec)
+        if plan is None:
+            result.update(outcome="unreachable")
+        else:
+            result.update(
+                plan={
+                    "position": plan.position.tolist(),
+                    "yaw": plan.yaw,
+                    "opening": plan.opening,
+                    "surface": plan.surface.tolist(),
+                }
+            )
+            result.update(execute_plan(robot, plan, target, settings))
+    result["success"] = result["outcome"] == "success"
+    result["physics_steps"] = robot.steps
+    result["trial_s"] = time.perf_counter() - start
+    if keep_image:
+        result["figure"] = draw_trial(observation.rgb, grasp, result["outcome"], target)
+    return result
+
+
+def summarise(trials: list[dict[str, Any]]) -> dict[str, Any]:
+    """The numbers of a run from its trial results: success rate with its 95 % Wilson
+    interval, failure counts, detection and trial times (seconds)."""
+    from semgrasp.sim.trial_runner import rate_summary, value_stats
+
+    scored = [t for t in trials if t["outcome"] != "no_target"]
+    successes = sum(t["success"] for t in scored)
+    failures = {name: sum(t["outcome"] == name for t in scored) for name in FAILURES}
+    detection = [t["detection_s"] for t in scored if "detection_s" in t]
+    trial_times = [t["trial_s"] for t in trials]
+    return {
+        **rate_summary(successes, len(scored)),
+        "failures": failures,
+        "no_target": len(trials) - len(scored),
+        "detection_s": value_stats(detection),
+        "trial_s": value_stats(trial_times),
+    }
+
+
+# -- a run -----------------------------------------------------------------------------------
+
+
+def _grasp_worker(index: int) -> dict[str, Any]:
+    """One trial in a worker process: the method, robot and catalogue are made on first use."""
+    from semgrasp.datasets.catalogue import load_catalogue
+    from semgrasp.datasets.convert import worker_state
+    from semgrasp.sim.robot import DEFAULT_MOUNT
+    from semgrasp.sim.trial_runner import worker_robot
+
+    state = worker_state()
+    settings: GraspSettings = state["settings"]
+    if "method" not in state:
+        state["method"] = build_method(state["method_name"], state["method_options"])
+        state["catalogue"] = load_catalogue(state["catalogue_path"])
+    robot = worker_robot(
+        settings.size, math.radians(settings.fovy_deg), DEFAULT_MOUNT, np.array(state["hand_eye"])
+    )
+    return grasp_trial(
+        index,
+        state["seed"],
+        settings,
+        state["method"],
+        robot,
+        state["catalogue"],
+        keep_image=index in state["figure_trials"],
+    )
+
+
+def figure_grid(images: list[np.ndarray], columns: int = 3) -> np.ndarray:
+    """Images of one size tiled `columns` wide (white where the grid is not full)."""
+    height, width = images[0].shape[:2]
+    rows = math.ceil(len(images) / columns)
+    grid = np.full((rows * height, columns * width, 3), 255, np.uint8)
+    for k, image in enumerate(images):
+        r, c = divmod(k, columns)
+        grid[r * height : (r + 1) * height, c * width : (c + 1) * width] = image
+    return grid
+
+
+def run_grasp_trials(
+    method: str = "oracle",
+    *,
+    settings: GraspSettings = GraspSettings(),
+    trials: int = 100,
+    seed: int = 0,
+    workers: int = 1,
+    shard: tuple[int, int] = (0, 1),
+    method_options: dict[str, Any] | None = None,
+    calibration_views: int = 15,
+    calibration_noise_px: float = 0.2,
+    calibration_method: str = "tsai",
+    catalogue: str | None = None,
+    figure_trials: int = 6,
+    progress=None,
+) -> tuple[dict[str, Any], np.ndarray | None]:
+    """Run the trials of `shard` out of `trials`; returns (record fields, Fig. 15-style
+    figure of the first `figure_trials` trials of the shard, or None)."""
+    from semgrasp.sim.trial_runner import run_calibration, run_trials, shard_indices, trial_record
+
+    if method not in METHODS:
+        build_method(method)  # raises the error that names the known methods
+    build_method(method, method_options)  # fail early, before workers start, on bad options
+    hand_eye, calibration = run_calibration(
+        settings.size,
+        settings.fovy_deg,
+        seed,
+        calibration_views,
+        calibration_noise_px,
+        calibration_method,
+    )
+    indices = shard_indices(trials, shard)
+    state = {
+        "settings": settings,
+        "seed": seed,
+        "method_name": method,
+        "method_options": dict(method_options or {}),
+        "catalogue_path": catalogue,
+        "hand_eye": hand_eye.tolist(),
+        "figure_trials": set(indices[:figure_trials]),
+    }
+    start = time.perf_counter()
+    results = run_trials(_grasp_worker, indices, workers=workers, state=state, progress=progress)
+    wall = time.perf_counter() - start
+    images = [r.pop("figure") for r in results if "figure" in r]
+    head = {
+        "method": method,
+        "method_options": {k: str(v) for k, v in (method_options or {}).items()},
+    }
+    record = trial_record(
+        head,
+        results,
+        summarise(results),
+        seed=seed,
+        trials=trials,
+        shard=shard,
+        workers=workers,
+        settings=settings,
+        calibration=calibration,
+        wall=wall,
+    )
+    return record, (figure_grid(images) if images else None)

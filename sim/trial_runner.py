@@ -1,0 +1,236 @@
+"""What the viewpoint and grasp trials share: seeded independent trials, worker processes,
+shards, the per-process renderer, the scenes, and merging the records of shards.
+
+Trial `k` of a run with seed `s` draws everything from ``numpy.random.default_rng([s, k])``
+and builds its own physics scene, so its result depends on (s, k) and the settings only:
+the same whatever the number of workers, the shard it ran in, or the trials run before it in
+the same process. Shard ``i/n`` runs the trials k with k mod n = i; the records of the n
+shards merge into the record of the whole run (`merge_records`).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+from semgrasp.datasets.catalogue import Catalogue, SampledObject
+from semgrasp.errors import SemgraspError
+
+
+def wilson_interval(successes: int, trials: int, z: float = 1.96) -> tuple[float, float]:
+    """The Wilson score interval of a success rate (95 % for z = 1.96); (0, 1) with no trial."""
+    if trials <= 0:
+        return 0.0, 1.0
+    p = successes / trials
+    denominator = 1 + z * z / trials
+    centre = (p + z * z / (2 * trials)) / denominator
+    half = z * math.sqrt(p * (1 - p) / trials + z * z / (4 * trials * trials)) / denominator
+    return max(0.0, centre - half), min(1.0, centre + half)
+
+
+def parse_shard(text: str | None) -> tuple[int, int]:
+    """``"i/n"`` → (i, n) with 0 ≤ i < n; None → (0, 1)."""
+    if not text:
+        return 0, 1
+    index, _, count = text.partition("/")
+    try:
+        i, n = int(index), int(count)
+    except ValueError:
+        raise SemgraspError(f"--shard: expected i/n (e.g. 0/4), got {text!r}") from None
+    if n < 1 or not 0 <= i < n:
+        raise SemgraspError(f"--shard: need 0 <= i < n, got {text!r}")
+    return i, n
+
+
+def shard_indices(trials: int, shard: tuple[int, int]) -> list[int]:
+    """The trial indices of `shard` (i, n) out of `trials`."""
+    index, count = shard
+    return list(range(index, trials, count))
+
+
+def scene_objects(
+    catalogue: Catalogue, count: int, rng: np.random.Generator
+) -> list[SampledObject]:
+    """`count` objects of classes drawn uniformly from the catalogue."""
+    classes = rng.integers(len(catalogue.classes), size=count)
+    return [catalogue.sample(int(c), rng) for c in classes]
+
+
+def settled_scene(
+    objects: list[SampledObject], layout: str, rng: np.random.Generator, **layout_options
+) -> tuple[list[SampledObject], np.ndarray]:
+    """Drop `objects` in `layout` (`clutter_scene.initial_poses`), let them settle, and
+    keep those that stay on the table: (objects, T_world_object poses (N, 4, 4))."""
+    from semgrasp.sim.clutter_scene import initial_poses, settle
+
+    poses, placed = initial_poses(objects, layout, rng, **layout_options)
+    objects = [o for o, p in zip(objects, placed, strict=True) if p]
+    settled = settle(objects, poses[placed])
+    keep = settled.on_table
+    return [o for o, k in zip(objects, keep, strict=True) if k], settled.poses[keep]
+
+
+def worker_robot(size: tuple[int, int], fovy: float, mount: np.ndarray, hand_eye: np.ndarray):
+    """This process's `EyeInHandRobot` (its renderer is made on first use and kept: each
+    worker process renders with its own SAPIEN scene, none made before the workers start)."""
+    from semgrasp.datasets.convert import worker_state
+    from semgrasp.sim.clutter_scene import ClutterRenderer
+    from semgrasp.sim.robot import EyeInHandRobot
+
+    state = worker_state()
+    key = (tuple(size), float(fovy))
+    if state.get("renderer_key") != key:
+        state["renderer"] = ClutterRenderer(size[0], size[1], fovy)
+        state["renderer_key"] = key
+    return EyeInHandRobot(state["renderer"], mount, hand_eye)
+
+
+def run_trials(
+    function: Callable[[int], dict[str, Any]],
+    indices: list[int],
+    *,
+    workers: int,
+    state: dict[str, Any],
+    progress: Callable[[int, int], None] | None = None,
+) -> list[dict[str, Any]]:
+    """``function(k)`` for every trial index, in order, in `workers` spawned processes
+    (`function` reads `state` through `semgrasp.datasets.convert.worker_state`)."""
+    from semgrasp.datasets.convert import parallel_map
+
+    results = []
+    for done, result in enumerate(
+        parallel_map(function, indices, workers=workers, state=state, spawn=True), start=1
+    ):
+        results.append(result)
+        if progress is not None:
+            progress(done, len(indices))
+    return results
+
+
+def draw_caption(canvas: np.ndarray, text: str, colour: tuple[int, int, int]) -> None:
+    """Write `text` in `colour` on a white band at the top left of RGB `canvas` (in place)."""
+    import cv2
+
+    (width, height), base = cv2.getTextSize(text, cv2.FONT_HERSHEY_SIMPLEX, 0.4, 1)
+    cv2.rectangle(canvas, (0, 0), (width + 6, height + base + 4), (255, 255, 255), -1)
+    cv2.putText(
+        canvas, text, (3, height + 2), cv2.FONT_HERSHEY_SIMPLEX, 0.4, colour, 1, cv2.LINE_AA
+    )
+
+
+def rate_summary(successes: int, trials: int) -> dict[str, Any]:
+    """Successes, trials scored, the success rate and its 95 % Wilson interval."""
+    low, high = wilson_interval(successes, trials)
+    return {
+        "trials_scored": trials,
+        "successes": successes,
+        "success_rate": successes / trials if trials else None,
+        "success_rate_ci95": [low, high],
+    }
+
+
+def merge_records(
+    records: list[dict[str, Any]], summarise: Callable[[list[dict[str, Any]]], dict[str, Any]]
+) -> dict[str, Any]:
+    """One record from the records of a run's shards: the same kind and settings, trials
+    disjoint; the trial list is re-sorted and `summarise(trials)` recomputes the numbers."""
+    if not records:
+        raise SemgraspError("nothing to merge")
+    first = records[0]
+    keys = ("kind", "settings", "method", "seed", "trials_requested")
+    for record in records[1:]:
+        for key in keys:
+            if record.get(key) != first.get(key):
+                raise SemgraspError(f"records differ in {key!r}: cannot merge them")
+    trials = sorted((t for r in records for t in r["trials"]), key=lambda t: t["index"])
+    indices = [t["index"] for t in trials]
+    if len(set(indices)) != len(indices):
+        raise SemgraspError("records share trials (the same shard twice?): cannot merge them")
+    merged = {key: first[key] for key in keys if key in first}
+    merged.update(
+        shard="merged",
+        shards=[r.get("shard") for r in records],
+        wall_s=sum(r.get("wall_s", 0.0) for r in records),
+        **{k: first[k] for k in ("hand_eye",) if k in first},
+    )
+    merged.update(summarise(trials))
+    merged["trials"] = trials
+    return merged
+
+
+def value_stats(values: list[float]) -> dict[str, float | None]:
+    """Mean, median and 90th percentile of `values` (None for each when there are none)."""
+    if not values:
+        return {"mean": None, "median": None, "p90": None}
+    array = np.asarray(values, dtype=np.float64)
+    return {
+        "mean": float(array.mean()),
+        "median": float(np.median(array)),
+        "p90": float(np.percentile(array, 90)),
+    }
+
+
+def trial_record(
+    head: dict[str, Any],
+    results: list[dict[str, Any]],
+    summary: dict[str, Any],
+    *,
+    seed: int,
+    trials: int,
+    shard: tuple[int, int],
+    workers: int,
+    settings: Any,
+    calibration: dict[str, Any],
+    wall: float,
+) -> dict[str, Any]:
+    """The fields every trial record has: `head` (what was run), the run's facts, `summary`
+    (the kind's own rates), then the trials themselves."""
+    return {
+        **head,
+        "seed": seed,
+        "trials_requested": trials,
+        "shard": f"{shard[0]}/{shard[1]}",
+        "workers": workers,
+        "settings": settings_json(settings),
+        "hand_eye": calibration,
+        "wall_s": wall,
+        "trials_per_minute": 60.0 * len(results) / wall if wall > 0 else None,
+        **summary,
+        "trials": results,
+    }
+
+
+def settings_json(settings: Any) -> dict[str, Any]:
+    """A settings dataclass as JSON-ready fields (tuples become lists)."""
+    from dataclasses import asdict
+
+    return {k: list(v) if isinstance(v, tuple) else v for k, v in asdict(settings).items()}
+
+
+def run_calibration(
+    size: tuple[int, int],
+    fovy_deg: float,
+    seed: int,
+    views: int,
+    noise_px: float,
+    method: str,
+) -> tuple[np.ndarray, dict[str, Any]]:
+    """A run's hand-eye calibration of the default mount (`semgrasp.sim.hand_eye.calibrate`,
+    every method) for a camera of `size` (width, height) and `fovy_deg`: (the estimate
+    T_tool_camera of `method`, the JSON of every method's errors)."""
+    from semgrasp.sim.camera_geometry import intrinsics
+    from semgrasp.sim.hand_eye import calibrate
+    from semgrasp.sim.robot import DEFAULT_MOUNT
+
+    K = intrinsics(*size, math.radians(fovy_deg))
+    results = calibrate(DEFAULT_MOUNT, K, size, views=views, noise_px=noise_px, seed=seed)
+    return results[method].estimate, {
+        "used": method,
+        "views": views,
+        "noise_px": noise_px,
+        "true_mount": DEFAULT_MOUNT.tolist(),
+        "methods": {name: r.to_json() for name, r in results.items()},
+    }

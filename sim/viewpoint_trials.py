@@ -1,0 +1,317 @@
+"""Viewpoint-adjustment trials: the strategy of `semgrasp.sim.viewpoint` driving the robot.
+
+One trial (`viewpoint_trial`), after the main paper's section IV-C and Fig. 8:
+
+1. Scene: 4–7 objects (`ViewpointSettings.objects`) of random classes dropped over a disc
+   of `spawn_radius` (the ``dense`` layout of `clutter_scene.initial_poses`) and settled:
+   they spread into a loose group (the ``discrete`` layout places fewer than half of them
+   apart on a square that fits one view, so it is not used). The camera's turn about the
+   vertical is drawn once and kept. Assumption 1 of the paper (the objects fit in the field
+   of view) is checked by rendering from above the objects' centre at that turn: a scene
+   where an object still touches the border there is drawn again (up to 10 times).
+2. Start: the camera at `camera_height`, displaced `start_offset` metres in a random
+   direction, redrawn until the view cuts some objects and shows others whole (assumption 2:
+   at least one object fully in view — seen and off the border — and at least one not).
+3. Loop (at most `max_steps` moves): observe → semantic image (the simulator's ground truth,
+   or a segmentation model's prediction) → `plan_move`. A ``border`` move goes `step` metres;
+   a ``centring`` move goes the pixel distance to the optimal point turned into metres at the
+   median depth of the object pixels, at most `step`. The move is a displacement in the
+   camera's image plane, turned into a tool motion through the hand-eye estimate (equation
+   15, `EyeInHandRobot.camera_motion`), kept at the start height.
+4. Success: the strategy stopped (``final``) and, by the ground truth of the last view, every
+   object is seen, none touches the border, and the optimal pixel point of the true
+   semantic image is within the tolerance of the image centre.
+
+Recorded per trial: success, steps (moves made), path length (metres the tool moved), time,
+the phase of each decision, and — for the first trials — the first, a middle and the final
+view with the move arrows drawn (red: border move, blue: centring move, green: final), as in
+Fig. 8.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from semgrasp.sim.robot import home_pose
+from semgrasp.sim.viewpoint import ViewpointMove, binarise, plan_move
+
+ARROW_COLOURS = {"border": (230, 30, 30), "centring": (30, 90, 240), "final": (30, 180, 60)}
+
+
+@dataclass(frozen=True)
+class ViewpointSettings:
+    """How viewpoint trials are run (metres, pixels, degrees); see the module docstring.
+    `tolerance_px` None: 5 % of the image's shorter side."""
+
+    objects: tuple[int, int] = (4, 7)
+    spawn_radius: float = 0.05
+    size: tuple[int, int] = (320, 240)
+    fovy_deg: float = 50.0
+    camera_height: float = 0.55
+    start_offset: tuple[float, float] = (0.10, 0.22)
+    step: float = 0.03
+    max_steps: int = 25
+    tolerance_px: float | None = None
+
+
+def view_coverage(segmentation: np.ndarray, count: int) -> tuple[list[int], list[int]]:
+    """(objects fully in view, objects not fully in view) of a ground-truth object map
+    (0 = none, i + 1 = object i) of a scene of `count` objects: fully in view = seen and
+    touching no border pixel."""
+    coords = np.concatenate(
+        [segmentation[0], segmentation[-1], segmentation[:, 0], segmentation[:, -1]]
+    )
+    on_border = {int(i) for i in np.unique(coords) if i > 0}
+    seen = {int(i) for i in np.unique(segmentation) if i > 0}
+    full = [i - 1 for i in sorted(seen - on_border)]
+    partial = [i for i in range(count) if i not in full]
+    return full, partial
+
+
+def draw_move(rgb: np.ndarray, move: ViewpointMove, caption: str) -> np.ndarray:
+    """The view with the decision drawn: an arrow from the image centre along the move
+    (towards the target, at most half the shorter side long), the optimal point, a caption."""
+    import cv2
+
+    from semgrasp.sim.trial_runner import draw_caption
+
+    canvas = np.ascontiguousarray(rgb.copy())
+    colour = ARROW_COLOURS.get(move.phase, (120, 120, 120))
+    centre = tuple(int(round(v)) for v in move.centre)
+    if move.optimal is not None:
+        point = tuple(int(round(v)) for v in move.optimal)
+        cv2.drawMarker(canvas, point, (30, 180, 60), cv2.MARKER_CROSS, 12, 2)
+    if move.direction is not None:
+        length = min(move.distance, 0.5 * min(rgb.shape[:2]))
+        tip = tuple(int(round(v)) for v in move.centre + move.direction * length)
+        cv2.arrowedLine(canvas, centre, tip, colour, 2, cv2.LINE_AA, tipLength=0.2)
+    else:
+        cv2.circle(canvas, centre, 5, colour, 2, cv2.LINE_AA)
+    draw_caption(canvas, caption, colour)
+    return canvas
+
+
+def _start_view(robot, objects, poses, settings, yaw, rng) -> tuple[np.ndarray, bool]:
+    """The start tool pose (assumption 2) at `yaw` for objects already loaded; and whether
+    one was found in the tries allowed."""
+    centre = poses[:, :2, 3].mean(axis=0)
+    pose = None
+    for _ in range(30):
+        angle = rng.uniform(-math.pi, math.pi)
+        offset = rng.uniform(*settings.start_offset) * np.array([math.cos(angle), math.sin(angle)])
+        pose = home_pose(centre + offset, settings.camera_height, robot.hand_eye, yaw)
+        robot.teleport(pose)
+        full, partial = view_coverage(robot.observe().segmentation, len(objects))
+        if full and partial:
+            return pose, True
+    return pose, False
+
+
+def viewpoint_trial(
+    index: int,
+    seed: int,
+    settings: ViewpointSettings,
+    robot,
+    catalogue,
+    segment=None,
+    *,
+    keep_images: bool = False,
+) -> dict[str, Any]:
+    """Run trial `index` of a run seeded `seed` (module docstring). `segment(rgb)` → H×W
+    label map replaces the ground-truth semantic image when given. Returns a JSON-ready dict
+    (with ``"figure"``: first | middle | final view, when `keep_images`)."""
+    from semgrasp.sim.trial_runner import scene_objects, settled_scene
+
+    start = time.perf_counter()
+    rng = np.random.default_rng([seed, index])
+    yaw = rng.uniform(-math.pi, math.pi)  # the camera's turn about the vertical, kept throughout
+    for _ in range(10):  # assumption 1: the objects fit in one view (at that turn)
+        count = int(rng.integers(settings.objects[0], settings.objects[1] + 1))
+        objects, poses = settled_scene(
+            scene_objects(catalogue, count, rng),
+            "dense",
+            rng,
+            spawn_radius=settings.spawn_radius,
+        )
+        centre = poses[:, :2, 3].mean(axis=0)
+        robot.load_scene(
+            objects, poses, home_pose(centre, settings.camera_height, robot.hand_eye, yaw), rng
+        )
+        full, _ = view_coverage(robot.observe().segmentation, len(objects))
+        if len(full) == len(objects):
+            break
+    start_pose, valid = _start_view(robot, objects, poses, settings, yaw, rng)
+    robot.load_scene(objects, poses, start_pose, rng)
+    tolerance = settings.tolerance_px
+    views: list[tuple[np.ndarray, ViewpointMove]] = []
+    phases: list[str] = []
+    path = 0.0
+    observation = robot.observe()
+    for step in range(settings.max_steps + 1):
+        semantic = observation.semantic if segment is None else segment(observation.rgb)
+        move = plan_move(semantic, tolerance)
+        phases.append(move.phase)
+        views.append((observation.rgb, move))
+        if move.direction is None or step == settings.max_steps:
+            break
+        if move.phase == "border":
+            length = settings.step
+        else:
+            depths = observation.depth[binarise(semantic) & (observation.depth > 0)]
+            depth = float(np.median(depths)) if depths.size else settings.camera_height
+            length = min(settings.step, move.distance * depth / float(observation.K[0, 0]))
+        displacement = np.array([*move.direction, 0.0]) * length
+        before = observation.tool_pose
+        target = robot.camera_motion(before, displacement)
+        target[2, 3] = before[2, 3]
+        robot.move_to(target)
+        observation = robot.observe()
+        path += float(np.linalg.norm(observation.tool_pose[:3, 3] - before[:3, 3]))
+    moves = len(phases) - 1
+    full, partial = view_coverage(observation.segmentation, len(objects))
+    truth = plan_move(observation.semantic, tolerance)
+    success = phases[-1] == "final" and not partial and truth.phase == "final"
+    result: dict[str, Any] = {
+        "index": index,
+        "objects": len(objects),
+        "start_valid": valid,
+        "success": bool(success),
+        "steps": moves,
+        "path_m": path,
+        "phases": phases,
+        "final_phase": phases[-1],
+        "objects_not_fully_in_view": len(partial),
+        "centre_offset_px": truth.distance if truth.optimal is not None else None,
+        "trial_s": time.perf_counter() - start,
+    }
+    if keep_images:
+        picks = [(0, "first"), (len(views) // 2, "middle"), (len(views) - 1, "final")]
+        panels = [
+            draw_move(views[k][0], views[k][1], f"{name} (step {k}): {views[k][1].phase}")
+            for k, name in picks
+        ]
+        result["figure"] = np.concatenate(panels, axis=1)
+    return result
+
+
+def summarise(trials: list[dict[str, Any]]) -> dict[str, Any]:
+    """Success rate (95 % Wilson interval), steps and path length of successful trials, and
+    trial times (seconds)."""
+    from semgrasp.sim.trial_runner import rate_summary, value_stats
+
+    successes = [t for t in trials if t["success"]]
+    return {
+        **rate_summary(len(successes), len(trials)),
+        "final_phases": {
+            phase: sum(t["final_phase"] == phase for t in trials)
+            for phase in sorted({t["final_phase"] for t in trials})
+        },
+        "steps": value_stats([t["steps"] for t in successes]),
+        "path_m": value_stats([t["path_m"] for t in successes]),
+        "trial_s": value_stats([t["trial_s"] for t in trials]),
+    }
+
+
+def _viewpoint_worker(index: int) -> dict[str, Any]:
+    from semgrasp.datasets.catalogue import load_catalogue
+    from semgrasp.datasets.convert import worker_state
+    from semgrasp.sim.robot import DEFAULT_MOUNT
+    from semgrasp.sim.trial_runner import worker_robot
+
+    state = worker_state()
+    settings: ViewpointSettings = state["settings"]
+    if "catalogue" not in state:
+        state["catalogue"] = load_catalogue(state["catalogue_path"])
+        state["segment"] = (
+            load_segmenter(state["segmenter"], state["segmenter_size"])
+            if state["segmenter"]
+            else None
+        )
+    robot = worker_robot(
+        settings.size, math.radians(settings.fovy_deg), DEFAULT_MOUNT, np.array(state["hand_eye"])
+    )
+    return viewpoint_trial(
+        index,
+        state["seed"],
+        settings,
+        robot,
+        state["catalogue"],
+        state["segment"],
+        keep_images=index in state["figure_trials"],
+    )
+
+
+def load_segmenter(checkpoint: str, size: int | None = None):
+    """A `semgrasp.models.segmenter.Segmenter` from a segmentation checkpoint (CPU)."""
+    from semgrasp.checkpoint import model_from_checkpoint
+    from semgrasp.models.segmenter import Segmenter
+
+    model, payload = model_from_checkpoint(checkpoint)
+    return Segmenter.from_model(model, int(size or payload.get("input_size") or 320))
+
+
+def run_viewpoint_trials(
+    *,
+    settings: ViewpointSettings = ViewpointSettings(),
+    trials: int = 20,
+    seed: int = 0,
+    workers: int = 1,
+    shard: tuple[int, int] = (0, 1),
+    segmenter: str | None = None,
+    segmenter_size: int | None = None,
+    calibration_views: int = 15,
+    calibration_noise_px: float = 0.2,
+    calibration_method: str = "tsai",
+    catalogue: str | None = None,
+    figure_trials: int = 10,
+    progress=None,
+) -> tuple[dict[str, Any], dict[int, np.ndarray]]:
+    """Run the trials of `shard` out of `trials`; returns (record fields, {trial index:
+    first | middle | final figure} for the shard's first `figure_trials` trials)."""
+    from semgrasp.sim.trial_runner import run_calibration, run_trials, shard_indices, trial_record
+
+    hand_eye, calibration = run_calibration(
+        settings.size,
+        settings.fovy_deg,
+        seed,
+        calibration_views,
+        calibration_noise_px,
+        calibration_method,
+    )
+    if segmenter:
+        load_segmenter(segmenter, segmenter_size)  # fail early on a bad checkpoint
+    indices = shard_indices(trials, shard)
+    state = {
+        "settings": settings,
+        "seed": seed,
+        "catalogue_path": catalogue,
+        "segmenter": segmenter,
+        "segmenter_size": segmenter_size,
+        "hand_eye": hand_eye.tolist(),
+        "figure_trials": set(indices[:figure_trials]),
+    }
+    begin = time.perf_counter()
+    results = run_trials(
+        _viewpoint_worker, indices, workers=workers, state=state, progress=progress
+    )
+    wall = time.perf_counter() - begin
+    figures = {r["index"]: r.pop("figure") for r in results if "figure" in r}
+    head = {"method": "segmenter" if segmenter else "oracle", "segmenter": segmenter}
+    record = trial_record(
+        head,
+        results,
+        summarise(results),
+        seed=seed,
+        trials=trials,
+        shard=shard,
+        workers=workers,
+        settings=settings,
+        calibration=calibration,
+        wall=wall,
+    )
+    return record, figures

@@ -1,0 +1,189 @@
+"""The eye-in-hand robot in SAPIEN: observing, a scripted grasp, and seeded trials."""
+
+import math
+
+import numpy as np
+import pytest
+
+from semgrasp.datasets.catalogue import Part, SampledObject, load_catalogue
+from semgrasp.sim.camera_geometry import project
+from semgrasp.sim.grasp_methods import OracleMethod
+from semgrasp.sim.grasp_trials import (
+    FAILURES,
+    GraspPlan,
+    GraspSettings,
+    execute_plan,
+    grasp_trial,
+    plan_grasp,
+)
+from semgrasp.sim.robot import DEFAULT_MOUNT, EyeInHandRobot, home_pose, tool_pose
+from semgrasp.sim.viewpoint_trials import ViewpointSettings, viewpoint_trial
+
+pytestmark = pytest.mark.sim
+
+SIZE = (160, 120)
+BOX = SampledObject(
+    "small_box",
+    2,
+    (Part("box", (0.05, 0.02, 0.015), (0.0, 0.0, 0.0)),),
+    (0.2, 0.6, 0.9),
+    "plain",
+    0.5,
+    0.0,
+    0.1,
+    0.7,
+)
+ON_TABLE = np.array([np.eye(4)])
+ON_TABLE[0, 2, 3] = 0.015
+
+
+@pytest.fixture(scope="module")
+def renderer():
+    from semgrasp.sim.clutter_scene import ClutterRenderer
+
+    return ClutterRenderer(*SIZE, math.radians(50.0))
+
+
+@pytest.fixture
+def robot(renderer):
+    robot = EyeInHandRobot(renderer)
+    home = home_pose((0.0, 0.0), 0.4, robot.hand_eye)
+    robot.load_scene([BOX], ON_TABLE, home, np.random.default_rng(0))
+    return robot
+
+
+def test_observe_sees_the_box_under_the_camera(robot):
+    observation = robot.observe()
+    mask = observation.segmentation == 1
+    assert mask.sum() > 100 and np.all(observation.semantic[mask] == BOX.class_id)
+    rows, cols = np.nonzero(mask)
+    expected, _ = project(np.array([0.0, 0.0, 0.03]), observation.K, observation.true_camera_pose)
+    assert [cols.mean(), rows.mean()] == pytest.approx(expected[0], abs=1.5)
+    # Depth: the box top is 0.4 − 0.03 = 0.37 m below the camera (small tilt aside).
+    assert np.median(observation.depth[mask]) == pytest.approx(0.37, abs=0.01)
+    assert observation.camera_pose == pytest.approx(robot.tool_pose @ DEFAULT_MOUNT)
+
+
+@pytest.mark.parametrize("close", [True, False])
+def test_scripted_grasp_lifts_the_box_only_when_the_fingers_close(robot, close):
+    yaw = math.pi / 2  # closing along world y, across the box's 4 cm
+    start = float(robot.tool_pose[2, 3])
+    robot.open(0.07)
+    robot.move_to(tool_pose([0.0, 0.0, start], yaw))
+    robot.move_to(tool_pose([0.0, 0.0, 0.1], yaw))
+    robot.move_to(tool_pose([0.0, 0.0, 0.015], yaw), 0.6)
+    if close:
+        robot.close()
+    robot.move_to(tool_pose([0.0, 0.0, 0.165], yaw), 1.0)
+    robot.wait(1.0)
+    rise = robot.object_poses()[0, 2, 3] - 0.015
+    if close:
+        assert rise > 0.14 and robot.gripper.opening == pytest.approx(0.04, abs=3e-3)
+    else:
+        assert abs(rise) < 0.005
+
+
+def test_oracle_grasp_through_the_camera_succeeds(robot):
+    observation = robot.observe()
+    result = OracleMethod()(observation.rgb, observation.depth, "small_box", observation)
+    assert result.grasp is not None and result.mask.sum() > 100
+    plan = plan_grasp(result.grasp, observation)
+    assert plan.position[:2] == pytest.approx([0.0, 0.0], abs=0.01)  # the middle of the box
+    outcome = execute_plan(robot, plan, "small_box", GraspSettings())
+    assert outcome["outcome"] == "success" and outcome["lifted"] == [0]
+
+
+def test_a_too_narrow_opening_lands_on_the_box(robot):
+    plan = GraspPlan(np.array([0.0, 0.0, 0.012]), math.pi / 2, 0.025, np.zeros(3))
+    outcome = execute_plan(robot, plan, "small_box", GraspSettings())
+    assert outcome["outcome"] == "collision" and not outcome["lifted"]
+
+
+def test_lifting_a_box_of_another_class_is_the_wrong_object(robot):
+    observation = robot.observe()
+    result = OracleMethod()(observation.rgb, observation.depth, "small_box", observation)
+    outcome = execute_plan(robot, plan_grasp(result.grasp, observation), "can", GraspSettings())
+    assert outcome["outcome"] == "wrong_object"
+
+
+def _without_times(result):
+    return {k: v for k, v in result.items() if not k.endswith("_s") and k != "method_times"}
+
+
+def test_a_grasp_trial_is_deterministic_for_a_seed(renderer):
+    settings = GraspSettings(objects=5, size=SIZE, hold_time=0.5)
+    catalogue = load_catalogue()
+    results = [
+        grasp_trial(1, 7, settings, OracleMethod(), EyeInHandRobot(renderer), catalogue)
+        for _ in range(2)
+    ]
+    assert _without_times(results[0]) == _without_times(results[1])
+    assert results[0]["outcome"] in ("success", "no_target", *FAILURES)
+    assert results[0]["objects"] >= 1 and results[0]["success"] == (
+        results[0]["outcome"] == "success"
+    )
+
+
+def test_a_viewpoint_trial_is_deterministic_and_consistent(renderer):
+    settings = ViewpointSettings(size=SIZE, max_steps=12)
+    catalogue = load_catalogue()
+    results = [
+        viewpoint_trial(2, 0, settings, EyeInHandRobot(renderer), catalogue, keep_images=True)
+        for _ in range(2)
+    ]
+    first = results[0]
+    figure = first.pop("figure")
+    results[1].pop("figure")
+    assert _without_times(first) == _without_times(results[1])
+    assert figure.shape == (SIZE[1], 3 * SIZE[0], 3)
+    assert first["steps"] == len(first["phases"]) - 1 >= 1
+    if first["success"]:
+        assert first["final_phase"] == "final" and first["objects_not_fully_in_view"] == 0
+
+
+class _RaisedSurface:
+    """A scripted grasp 'network': quality 1 where the depth channel stands 2.5 cm above the
+    median (the box, not the slightly tilted table), closing along image +x, opening
+    0.3 × 150 px."""
+
+    def __call__(self, x):
+        import torch
+
+        quality = (x[:, :1] > 0.25).float()
+        ones = torch.ones_like(quality)
+        return torch.cat([quality, ones, 0 * ones, 0.3 * ones], dim=1)
+
+    def eval(self):
+        return self
+
+    def to(self, device):
+        return self
+
+
+@pytest.mark.parametrize("variant", ["mask", "alone", "box", "gt-mask", "gt-box"])
+def test_pipeline_methods_grasp_through_the_robot(robot, variant):
+    from semgrasp.datasets.grasp_dataset import ViewSettings
+    from semgrasp.sim.grasp_methods import GroundTruthMaskMethod, PipelineMethod, box_crop_method
+    from semgrasp.task_grasp_pipeline import GraspNet, TaskGraspPipeline
+
+    observation = robot.observe()
+    classes = ["_background_", *load_catalogue().class_names]
+    net = GraspNet(_RaisedSurface(), ViewSettings(size=64, inputs="rgbd"))
+    segmenting = TaskGraspPipeline(
+        lambda rgb: observation.semantic, net, "blank", class_names=classes
+    )
+    method = {
+        "mask": PipelineMethod(segmenting),
+        "alone": PipelineMethod(TaskGraspPipeline(None, net, "none")),
+        "box": box_crop_method(segmenting, net),
+        "gt-mask": GroundTruthMaskMethod(net),
+        "gt-box": GroundTruthMaskMethod(net, box=True),
+    }[variant]
+    result = method(observation.rgb, observation.depth, "small_box", observation)
+    assert result.grasp is not None and result.times["total"] > 0
+    cx, cy = (int(round(v)) for v in result.grasp[:2])
+    assert observation.segmentation[cy, cx] == 1  # on the box, the only raised surface
+    plan = plan_grasp(result.grasp, observation)
+    assert plan is not None and plan.position[:2] == pytest.approx([0.0, 0.0], abs=0.06)
+    outcome = execute_plan(robot, plan, "small_box", GraspSettings(hold_time=0.5))
+    assert outcome["outcome"] in ("success", *FAILURES)

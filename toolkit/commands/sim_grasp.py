@@ -1,0 +1,82 @@
+"""`semgrasp sim grasp`: task-oriented grasp trials in the SAPIEN eye-in-hand scene."""
+
+from __future__ import annotations
+
+import argparse
+
+from semgrasp.commands.sim_options import add_run_options
+
+PRESETS = ("dense", "stacked", "discrete")
+
+
+def configure(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--method",
+        default="oracle",
+        help="the grasping method: oracle (ground truth), mask-grcnn, grcnn, box-grcnn "
+        "(when their models are available; `--method list` prints what is registered)",
+    )
+    parser.add_argument("--preset", choices=PRESETS, default="dense", help="scene layout")
+    parser.add_argument("--objects", type=int, default=10, help="objects per scene (default 10)")
+    parser.add_argument("--segmenter", default=None, help="segmentation checkpoint (methods)")
+    parser.add_argument("--grasp-net", default=None, help="grasp network checkpoint (methods)")
+    parser.add_argument(
+        "--figure", type=int, default=6, metavar="N", help="trials drawn in the figure (default 6)"
+    )
+    add_run_options(parser, trials=100, out="runs/sim/grasp.json")
+
+
+def run(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from rich.console import Console
+
+    from semgrasp.commands.arguments import progress_bar
+    from semgrasp.commands.sim_options import calibration_options, check_run_options
+    from semgrasp.errors import SemgraspError
+    from semgrasp.image_io import write_image
+    from semgrasp.records import make_record, write_record
+    from semgrasp.sim.grasp_methods import METHODS, option_flag
+    from semgrasp.sim.grasp_trials import GraspSettings, run_grasp_trials
+
+    console = Console()
+    if args.method == "list":
+        for spec in METHODS.values():
+            needs = (
+                f" (needs {', '.join(option_flag(n) for n in spec.needs)})" if spec.needs else ""
+            )
+            console.print(f"{spec.name}: {spec.description}{needs}", highlight=False)
+        return 0
+    shard, size = check_run_options(args)
+    if args.objects < 1:
+        raise SemgraspError("--objects: at least 1")
+    settings = GraspSettings(preset=args.preset, objects=args.objects, size=size)
+    options = {"segmenter": args.segmenter, "grasp_net": args.grasp_net}
+    with progress_bar(f"sim grasp {args.method}", quiet=args.quiet) as progress:
+        record, figure = run_grasp_trials(
+            args.method,
+            settings=settings,
+            trials=args.trials,
+            seed=args.seed,
+            workers=args.workers,
+            shard=shard,
+            method_options={k: v for k, v in options.items() if v},
+            figure_trials=args.figure,
+            progress=progress,
+            **calibration_options(args),
+        )
+    out = Path(args.out)
+    write_record(out, make_record("sim.grasp", **record))
+    if figure is not None:
+        write_image(out.with_name(f"{out.stem}_grasps.png"), figure)
+    low, high = record["success_rate_ci95"]
+    failures = ", ".join(f"{k} {v}" for k, v in record["failures"].items() if v) or "none"
+    rate = record["success_rate"]
+    console.print(
+        f"{args.method} on {args.preset}: {record['successes']}/{record['trials_scored']} "
+        f"({'n/a' if rate is None else f'{100 * rate:.1f} %'}, 95 % CI "
+        f"{100 * low:.1f}–{100 * high:.1f} %); failures: {failures}; "
+        f"{record['trials_per_minute']:.1f} trials/min; record {out}",
+        highlight=False,
+    )
+    return 0

@@ -1,0 +1,47 @@
+"""`semgrasp sim merge`: one record from the records of a trial run's shards."""
+
+from __future__ import annotations
+
+import argparse
+
+
+def configure(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "records", nargs="+", help="the shards' JSON records (sim grasp or viewpoint)"
+    )
+    parser.add_argument("--out", required=True, metavar="PATH", help="the merged record")
+
+
+def run(args: argparse.Namespace) -> int:
+    import json
+
+    from rich.console import Console
+
+    from semgrasp.errors import DataError, SemgraspError
+    from semgrasp.records import make_record, write_record
+    from semgrasp.sim import grasp_trials, viewpoint_trials
+    from semgrasp.sim.trial_runner import merge_records
+
+    records = []
+    for path in args.records:
+        try:
+            with open(path, encoding="utf-8") as handle:
+                record = json.load(handle)
+        except (OSError, json.JSONDecodeError) as error:
+            raise DataError(path, "-", f"not a readable JSON record ({error})") from error
+        if not isinstance(record, dict) or "trials" not in record:
+            raise DataError(path, "trials", "missing: not a sim trial record")
+        records.append(record)
+    kinds = {"sim.grasp": grasp_trials.summarise, "sim.viewpoint": viewpoint_trials.summarise}
+    kind = records[0].get("kind")
+    if kind not in kinds:
+        raise SemgraspError(f"{args.records[0]}: kind {kind!r} is not a sim trial record")
+    merged = merge_records(records, kinds[kind])
+    merged.pop("kind", None)
+    write_record(args.out, make_record(kind, **merged))
+    Console().print(
+        f"merged {len(records)} records: {merged['successes']}/{merged['trials_scored']} "
+        f"successes; wrote {args.out}",
+        highlight=False,
+    )
+    return 0

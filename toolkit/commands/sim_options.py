@@ -1,0 +1,73 @@
+"""Options shared by the `semgrasp sim` trial commands (no heavy imports)."""
+
+from __future__ import annotations
+
+import argparse
+
+
+def add_run_options(parser: argparse.ArgumentParser, *, trials: int, out: str) -> None:
+    """Trials, seed, workers, shard, image size, catalogue, hand-eye calibration, output."""
+    parser.add_argument("--trials", type=int, default=trials, help=f"trials (default {trials})")
+    parser.add_argument(
+        "--seed", type=int, default=0, help="trial k draws from seed (S, k): same S, same trials"
+    )
+    parser.add_argument(
+        "--workers", type=int, default=1, help="processes (spawned), each with its own renderer"
+    )
+    parser.add_argument(
+        "--shard",
+        default=None,
+        metavar="i/n",
+        help="run only trials k with k mod n = i (merge the records with `semgrasp sim merge`)",
+    )
+    parser.add_argument("--size", default="320x240", help="camera image WxH (default 320x240)")
+    parser.add_argument("--catalogue", default=None, help="an object catalogue YAML of yours")
+    parser.add_argument(
+        "--calibration-views",
+        type=int,
+        default=15,
+        help="board views for the hand-eye calibration (default 15)",
+    )
+    parser.add_argument(
+        "--calibration-noise",
+        type=float,
+        default=0.2,
+        metavar="PX",
+        help="corner detection noise in pixels (default 0.2)",
+    )
+    parser.add_argument(
+        "--hand-eye-method",
+        choices=("tsai", "park", "horaud", "andreff", "daniilidis"),
+        default="tsai",
+        help="the cv2.calibrateHandEye method whose estimate the robot uses (default tsai)",
+    )
+    parser.add_argument(
+        "--out", default=out, metavar="PATH", help=f"the JSON record (default {out})"
+    )
+    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+def check_run_options(args: argparse.Namespace) -> tuple[tuple[int, int], tuple[int, int]]:
+    """(shard (i, n), image size (width, height)) from the parsed options; errors for bad
+    values."""
+    from semgrasp.commands.arguments import parse_size
+    from semgrasp.errors import SemgraspError
+    from semgrasp.sim.trial_runner import parse_shard
+
+    if args.trials < 1:
+        raise SemgraspError("--trials: at least 1")
+    if args.workers < 1:
+        raise SemgraspError("--workers: at least 1")
+    if args.calibration_views < 3:
+        raise SemgraspError("--calibration-views: at least 3")
+    height, width = parse_size(args.size)
+    return parse_shard(args.shard), (width, height)
+
+
+def calibration_options(args: argparse.Namespace) -> dict:
+    return {
+        "calibration_views": args.calibration_views,
+        "calibration_noise_px": args.calibration_noise,
+        "calibration_method": args.hand_eye_method,
+        "catalogue": args.catalogue,
+    }

@@ -1,0 +1,84 @@
+"""`semgrasp sim viewpoint`: semantic-guided viewpoint adjustment trials (Fig. 8)."""
+
+from __future__ import annotations
+
+import argparse
+
+from semgrasp.commands.sim_options import add_run_options
+
+
+def configure(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--segmenter",
+        default=None,
+        help="segmentation checkpoint for the semantic images (default: ground truth)",
+    )
+    parser.add_argument(
+        "--segmenter-size", type=int, default=None, help="its input size (default: its own)"
+    )
+    parser.add_argument("--max-steps", type=int, default=25, help="moves per trial (default 25)")
+    parser.add_argument("--step", type=float, default=0.03, help="metres per move (default 0.03)")
+    parser.add_argument(
+        "--tolerance",
+        type=float,
+        default=None,
+        metavar="PX",
+        help="centring tolerance in pixels (default 5 %% of the shorter image side)",
+    )
+    parser.add_argument(
+        "--figures",
+        type=int,
+        default=10,
+        metavar="N",
+        help="draw first | middle | final views of the first N trials (default 10)",
+    )
+    add_run_options(parser, trials=20, out="runs/sim/viewpoint.json")
+
+
+def run(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from rich.console import Console
+
+    from semgrasp.commands.arguments import progress_bar
+    from semgrasp.commands.sim_options import calibration_options, check_run_options
+    from semgrasp.errors import SemgraspError
+    from semgrasp.image_io import write_image
+    from semgrasp.records import make_record, write_record
+    from semgrasp.sim.viewpoint_trials import ViewpointSettings, run_viewpoint_trials
+
+    shard, size = check_run_options(args)
+    if args.max_steps < 1 or args.step <= 0:
+        raise SemgraspError("--max-steps: at least 1; --step: positive")
+    settings = ViewpointSettings(
+        size=size, step=args.step, max_steps=args.max_steps, tolerance_px=args.tolerance
+    )
+    with progress_bar("sim viewpoint", quiet=args.quiet) as progress:
+        record, figures = run_viewpoint_trials(
+            settings=settings,
+            trials=args.trials,
+            seed=args.seed,
+            workers=args.workers,
+            shard=shard,
+            segmenter=args.segmenter,
+            segmenter_size=args.segmenter_size,
+            figure_trials=args.figures,
+            progress=progress,
+            **calibration_options(args),
+        )
+    out = Path(args.out)
+    folder = out.with_name(f"{out.stem}_views")
+    for index, figure in figures.items():
+        write_image(folder / f"trial_{index:05d}.png", figure)
+    record["figures"] = {str(i): str(folder / f"trial_{i:05d}.png") for i in figures}
+    write_record(out, make_record("sim.viewpoint", **record))
+    low, high = record["success_rate_ci95"]
+    steps = record["steps"]["mean"]
+    Console().print(
+        f"viewpoint: {record['successes']}/{record['trials_scored']} "
+        f"({100 * record['success_rate']:.1f} %, 95 % CI {100 * low:.1f}–{100 * high:.1f} %), "
+        f"{'n/a' if steps is None else f'{steps:.1f}'} moves on average when successful; "
+        f"{record['trials_per_minute']:.1f} trials/min; record {out}",
+        highlight=False,
+    )
+    return 0
