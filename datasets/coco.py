@@ -304,16 +304,7 @@ class COCOWriter(Writer):
             image["grasps"] = as_grasps(sample.grasps).tolist()
         if sample.negative_grasps.size:
             image["negative_grasps"] = as_grasps(sample.negative_grasps).tolist()
-        lost = sample.uncovered_pixels()
-        if lost:
-            sample.warnings.append(
-                DataWarning(
-                    sample.source,
-                    "semantic",
-                    f"{lost} label-map pixels belong to no instance; COCO keeps instances only",
-                    "lost",
-                )
-            )
+        sample.warn_if_instances_lose_pixels("COCO")
         return {"files": [file_name], "image": image, "annotations": annotations}
 
     def finish(self, parts: list[tuple[str, dict[str, Any]]]) -> list[Path]:

@@ -602,16 +602,7 @@ class LabelMeWriter(Writer):
             grasp_shapes(instance.grasps, self.options["grasp_label"], instance.instance_id)
         grasp_shapes(sample.grasps, self.options["grasp_label"], None)
         grasp_shapes(sample.negative_grasps, self.options["negative_grasp_label"], None)
-        lost = sample.uncovered_pixels()
-        if lost:
-            sample.warnings.append(
-                DataWarning(
-                    sample.source,
-                    "semantic",
-                    f"{lost} label-map pixels belong to no instance; LabelMe keeps instances only",
-                    "lost",
-                )
-            )
+        sample.warn_if_instances_lose_pixels("LabelMe")
         document = {
             "version": "5.5.0",
             "flags": dict(sample.meta.get("labelme", {}).get("flags", {})),

@@ -185,6 +185,21 @@ class Sample:
         painted[self.semantic == IGNORE_INDEX] = IGNORE_INDEX
         return int(np.count_nonzero(painted != self.semantic))
 
+    def warn_if_instances_lose_pixels(self, format_name: str) -> None:
+        """Add a ``lost`` warning when a format that stores only instances cannot reproduce
+        this sample's label map (`uncovered_pixels`)."""
+        lost = self.uncovered_pixels()
+        if lost:
+            self.warnings.append(
+                DataWarning(
+                    self.source,
+                    "semantic",
+                    f"{lost} label-map pixels belong to no instance; {format_name} keeps "
+                    "instances only",
+                    "lost",
+                )
+            )
+
     def validate(self) -> None:
         """Check shapes, dtypes and class ids agree; raise `DataError` naming the field."""
         height, width = self.size

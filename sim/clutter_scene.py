@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 
 import semgrasp.sim  # noqa: F401  (points Vulkan at the installed driver before sapien loads)
-from semgrasp.datasets.catalogue import SampledObject
+from semgrasp.datasets.catalogue import Catalogue, SampledObject
 from semgrasp.sim.camera_geometry import intrinsics, optical_to_sapien
 
 TABLE_HALF_SIZE = (0.35, 0.35)
@@ -279,6 +279,26 @@ def settle(
         [bool(np.all(np.abs(p[:2, 3]) < half) and p[2, 3] > 0.0) for p in final], dtype=bool
     )
     return SettleResult(final, on_table, steps, speed)
+
+
+def scene_objects(
+    catalogue: Catalogue, count: int, rng: np.random.Generator
+) -> list[SampledObject]:
+    """`count` objects of classes drawn uniformly from the catalogue."""
+    classes = rng.integers(len(catalogue.classes), size=count)
+    return [catalogue.sample(int(c), rng) for c in classes]
+
+
+def settled_scene(
+    objects: list[SampledObject], layout: str, rng: np.random.Generator, **layout_options
+) -> tuple[list[SampledObject], np.ndarray]:
+    """Drop `objects` in `layout` (`clutter_scene.initial_poses`), let them settle, and
+    keep those that stay on the table: (objects, T_world_object poses (N, 4, 4))."""
+    poses, placed = initial_poses(objects, layout, rng, **layout_options)
+    objects = [o for o, p in zip(objects, placed, strict=True) if p]
+    settled = settle(objects, poses[placed])
+    keep = settled.on_table
+    return [o for o, k in zip(objects, keep, strict=True) if k], settled.poses[keep]
 
 
 def surface_texture(

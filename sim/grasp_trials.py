@@ -210,7 +210,7 @@ def grasp_trial(
 ) -> dict[str, Any]:
     """Run trial `index` of a run seeded `seed` (module docstring); returns its result as a
     JSON-ready dict (with ``"figure"``, the drawn view, when `keep_image`)."""
-    from semgrasp.sim.trial_runner import scene_objects, settled_scene
+    from semgrasp.sim.clutter_scene import scene_objects, settled_scene
 
     start = time.perf_counter()
     rng = np.random.default_rng([seed, index])

@@ -126,21 +126,16 @@ class SceneGenerator:
         self.class_names = [BACKGROUND, *catalogue.class_names]
 
     def scene(self, index: int) -> list[Sample]:
-        from semgrasp.sim.clutter_scene import initial_poses, settle
+        from semgrasp.sim.clutter_scene import scene_objects, settled_scene
         from semgrasp.sim.grasp_labels import view_grasps
         from semgrasp.sim.grasp_validation import validate_labels
 
         rng = np.random.default_rng([self.seed, index])
         layout = scene_layout(self.preset, index)
         count = int(rng.integers(self.preset.objects[0], self.preset.objects[1] + 1))
-        classes = rng.integers(len(self.catalogue.classes), size=count)
-        objects = [self.catalogue.sample(int(c), rng) for c in classes]
-        poses, placed = initial_poses(objects, layout, rng)
-        objects = [o for o, p in zip(objects, placed, strict=True) if p]
-        settled = settle(objects, poses[placed])
-        keep = settled.on_table
-        objects = [o for o, k in zip(objects, keep, strict=True) if k]
-        object_poses = settled.poses[keep]
+        objects, object_poses = settled_scene(
+            scene_objects(self.catalogue, count, rng), layout, rng
+        )
         self.renderer.set_environment(rng)
         self.renderer.set_objects(objects, object_poses, rng)
         samples = []
@@ -193,7 +188,6 @@ class SceneGenerator:
                         "scene": index,
                         "view": view_name,
                         "layout": layout,
-                        "settle_steps": settled.steps,
                         **validation,
                         "objects": [
                             {"class": o.class_name, "pose": p.tolist()}

@@ -16,7 +16,6 @@ from typing import Any
 
 import numpy as np
 
-from semgrasp.datasets.catalogue import Catalogue, SampledObject
 from semgrasp.errors import SemgraspError
 
 
@@ -49,28 +48,6 @@ def shard_indices(trials: int, shard: tuple[int, int]) -> list[int]:
     """The trial indices of `shard` (i, n) out of `trials`."""
     index, count = shard
     return list(range(index, trials, count))
-
-
-def scene_objects(
-    catalogue: Catalogue, count: int, rng: np.random.Generator
-) -> list[SampledObject]:
-    """`count` objects of classes drawn uniformly from the catalogue."""
-    classes = rng.integers(len(catalogue.classes), size=count)
-    return [catalogue.sample(int(c), rng) for c in classes]
-
-
-def settled_scene(
-    objects: list[SampledObject], layout: str, rng: np.random.Generator, **layout_options
-) -> tuple[list[SampledObject], np.ndarray]:
-    """Drop `objects` in `layout` (`clutter_scene.initial_poses`), let them settle, and
-    keep those that stay on the table: (objects, T_world_object poses (N, 4, 4))."""
-    from semgrasp.sim.clutter_scene import initial_poses, settle
-
-    poses, placed = initial_poses(objects, layout, rng, **layout_options)
-    objects = [o for o, p in zip(objects, placed, strict=True) if p]
-    settled = settle(objects, poses[placed])
-    keep = settled.on_table
-    return [o for o, k in zip(objects, keep, strict=True) if k], settled.poses[keep]
 
 
 def worker_robot(size: tuple[int, int], fovy: float, mount: np.ndarray, hand_eye: np.ndarray):

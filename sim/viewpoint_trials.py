@@ -125,7 +125,7 @@ def viewpoint_trial(
     """Run trial `index` of a run seeded `seed` (module docstring). `segment(rgb)` → H×W
     label map replaces the ground-truth semantic image when given. Returns a JSON-ready dict
     (with ``"figure"``: first | middle | final view, when `keep_images`)."""
-    from semgrasp.sim.trial_runner import scene_objects, settled_scene
+    from semgrasp.sim.clutter_scene import scene_objects, settled_scene
 
     start = time.perf_counter()
     rng = np.random.default_rng([seed, index])
