@@ -39,10 +39,11 @@ endif
 	touch $(SETUP_STAMP)
 
 demo: setup
-	$(VENV)/bin/semgrasp doctor --json runs/demo/doctor.json
+	$(VENV)/bin/semgrasp demo --out runs/demo --overwrite
 
 test: setup
 	$(VENV)/bin/pytest
+	$(VENV)/bin/semgrasp score --suite sample --junit runs/score/sample.xml --out runs/score/sample.json
 
 lint: setup
 	$(VENV)/bin/ruff check .

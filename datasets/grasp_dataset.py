@@ -367,7 +367,11 @@ class GraspDataset:
     """Items of a source for a grasp network: a dict of ``input`` (C×S×S float32), ``maps``
     (4×S×S targets: quality, cos 2θ, sin 2θ, width), ``grasps`` (MAX_GRASPS×5, the item's
     ground truth in *image* pixels, NaN-padded), ``count``, ``matrix`` (image → network,
-    3×3 float64) and ``index``. Training items are augmented from (seed, epoch, index)."""
+    3×3 float64) and ``index``. Training items are augmented from (seed, epoch, index).
+
+    With an `anchor_grid` (`semgrasp.grasp_anchors.AnchorGrid`; ``mask_mode="none"`` only)
+    the targets are ``anchors`` instead of ``maps``: the `encode_grasps` arrays of the grasps
+    wholly inside the view, each with its instance's class id (`grasp_class_ids`)."""
 
     def __init__(
         self,
@@ -376,9 +380,16 @@ class GraspDataset:
         *,
         train: bool,
         seed: int = 0,
+        anchor_grid: Any | None = None,
     ) -> None:
         check_inputs(view.inputs, view.mask_mode)
+        if anchor_grid is not None and view.mask_mode != "none":
+            raise SemgraspError(
+                f"anchor-grid targets take every grasp of an image (mask_mode none), "
+                f"not mask_mode {view.mask_mode!r}"
+            )
         self.source, self.view, self.train, self.seed = source, view, train, seed
+        self.anchor_grid = anchor_grid
         self.epoch = 0
         self.entries: list[tuple[int, int | None]] = []
         if view.mask_mode == "none":
@@ -438,16 +449,41 @@ class GraspDataset:
             mask=mask if self.view.mask_mode == "channel" else None,
             depth_scale=self.view.depth_scale,
         )
-        maps = grasp_maps(
-            moved.grasps, (self.view.size, self.view.size), width_scale=DEFAULT_WIDTH_SCALE
-        )
+        if self.anchor_grid is None:
+            maps = grasp_maps(
+                moved.grasps, (self.view.size, self.view.size), width_scale=DEFAULT_WIDTH_SCALE
+            )
+            targets = {"maps": torch.from_numpy(np.stack([maps[n] for n in GRASP_MAP_NAMES]))}
+        else:
+            targets = {"anchors": self._anchor_targets(sample, grasps, matrix)}
         padded = np.full((MAX_GRASPS, 5), np.nan)
         padded[: len(grasps)] = grasps
         return {
             "input": torch.from_numpy(inputs),
-            "maps": torch.from_numpy(np.stack([maps[name] for name in GRASP_MAP_NAMES])),
+            **targets,
             "grasps": torch.from_numpy(padded),
             "count": len(grasps),
             "matrix": torch.from_numpy(matrix),
             "index": index,
         }
+
+    def _anchor_targets(self, sample: Sample, grasps: np.ndarray, matrix: np.ndarray):
+        """`encode_grasps` tensors of the item's grasps wholly inside the view."""
+        import torch
+
+        from semgrasp.geometry import inside_image, transform_grasps
+        from semgrasp.grasp_anchors import encode_grasps
+
+        classes = grasp_class_ids(sample)
+        moved = transform_grasps(as_grasps(grasps), matrix)
+        inside = inside_image(moved, (self.view.size, self.view.size), centre_only=False)
+        encoded = encode_grasps(self.anchor_grid, moved[inside], classes[inside], self.view.size)
+        return {key: torch.from_numpy(value) for key, value in encoded.items()}
+
+
+def grasp_class_ids(sample: Sample) -> np.ndarray:
+    """(N,) int64 class id of each grasp of ``sample.all_grasps()``, in its order: 0 for the
+    per-image grasps (no object), the instance's class id for an instance's grasps."""
+    parts = [np.zeros(len(as_grasps(sample.grasps)), np.int64)]
+    parts += [np.full(len(as_grasps(i.grasps)), i.class_id, np.int64) for i in sample.instances]
+    return np.concatenate(parts)

@@ -41,6 +41,10 @@ LEGACY_WARNING = (
     "scores are not object-wise results"
 )
 
+CLUTTER_SCENE_RULE = r"^(.+_\d+)_[^_]+$"
+"""Object ids of our clutter data: ``<preset>_<scene>_<view>`` → ``<preset>_<scene>`` (the views
+of one scene show the same objects, so an object-wise split keeps them together)."""
+
 
 def _unique_sorted(stems: Iterable[str]) -> list[str]:
     ordered = sorted(set(stems))
@@ -395,6 +399,12 @@ def write_split(path: str | os.PathLike[str], folds: Sequence[Fold], **how: Any)
     from semgrasp.records import write_record
 
     return write_record(path, split_record(folds, **how))
+
+
+def split_file_kind(path: str | os.PathLike[str]) -> str:
+    """``"object"`` when a split file's folds are object-disjoint, else ``"image"``."""
+    record = json.loads(Path(path).read_text(encoding="utf-8"))
+    return "object" if record.get("object_disjoint") else "image"
 
 
 def read_split(path: str | os.PathLike[str]) -> list[Fold]:

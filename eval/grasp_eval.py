@@ -37,7 +37,6 @@ def evaluate_grasp_net(
 
     from semgrasp.datasets.grasp_dataset import GraspDataset
     from semgrasp.eval.rectangle_metric import RectangleMetric
-    from semgrasp.grasp_task import decode_outputs
     from semgrasp.task_grasp_pipeline import _clock
 
     dataset = GraspDataset(source, net.view, train=False)
@@ -53,7 +52,7 @@ def evaluate_grasp_net(
             with torch.inference_mode():
                 outputs = net.model(inputs)
             forward_end = _clock(net.device)
-            ((pred, scores),) = decode_outputs(outputs, item["matrix"][None], top_k=top_k)
+            ((pred, scores),) = net.decode(outputs, item["matrix"][None], top_k=top_k)
             end = _clock(net.device)
         network_s.append(forward_end - forward_start)  # the last repeat: warm
         total_s.append(end - start)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import os
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 
@@ -14,6 +15,16 @@ def plot_confusion(
     confusion: np.ndarray, class_names: Sequence[str], path: str | os.PathLike[str]
 ) -> None:
     """Write a PNG heat map of the row-normalised confusion matrix (recall per true class)."""
+    figure = confusion_figure(confusion, class_names)
+    import matplotlib.pyplot as plt
+
+    with atomic_path(path) as temporary:
+        figure.savefig(temporary, dpi=100)
+    plt.close(figure)
+
+
+def confusion_figure(confusion: np.ndarray, class_names: Sequence[str], title: str = "") -> Any:
+    """A matplotlib figure of the row-normalised confusion matrix (the caller closes it)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -31,7 +42,7 @@ def plot_confusion(
     axes.set_yticks(range(n), class_names)
     axes.set_xlabel("predicted")
     axes.set_ylabel("true")
-    axes.set_title("confusion (row-normalised)")
+    axes.set_title(f"{title} confusion (row-normalised)".strip())
     if n <= 25:
         for row in range(n):
             for col in range(n):
@@ -48,6 +59,4 @@ def plot_confusion(
                     )
     figure.colorbar(image, ax=axes, fraction=0.046)
     figure.tight_layout()
-    with atomic_path(path) as temporary:
-        figure.savefig(temporary, dpi=100)
-    plt.close(figure)
+    return figure

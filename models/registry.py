@@ -40,6 +40,10 @@ class ModelInfo:
     input: dict[str, Any]
     defaults: dict[str, Any] = field(default_factory=dict)
     reference: dict[str, Any] = field(default_factory=dict)
+    # grasp networks: what the output is, so training, decoding and the loss follow it —
+    # "maps" (dense quality / cos 2θ / sin 2θ / width), "anchors" (semgrasp.grasp_anchors) or
+    # "class_anchors" (anchors that also carry an object class: built with num_classes)
+    grasp_output: str = "maps"
 
 
 _REGISTRY: dict[str, ModelInfo] = {}
@@ -53,6 +57,7 @@ def register_model(
     input: dict[str, Any],
     defaults: dict[str, Any] | None = None,
     reference: dict[str, Any] | None = None,
+    grasp_output: str = "maps",
 ) -> Callable[[Callable[..., nn.Module]], Callable[..., nn.Module]]:
     """Decorator registering `builder(num_classes=..., **options)` under `name`."""
 
@@ -60,7 +65,14 @@ def register_model(
         if name in _REGISTRY:
             raise ValueError(f"model {name!r} is registered twice")
         _REGISTRY[name] = ModelInfo(
-            name, builder, task, summary, dict(input), dict(defaults or {}), dict(reference or {})
+            name,
+            builder,
+            task,
+            summary,
+            dict(input),
+            dict(defaults or {}),
+            dict(reference or {}),
+            grasp_output,
         )
         return builder
 

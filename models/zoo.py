@@ -111,3 +111,100 @@ def ggcnn2(num_classes: int | None = None, **options: Any) -> nn.Module:
 
     _no_classes(num_classes)
     return GGCNN2(**options)
+
+
+# ---- box detectors (issue #8): torchvision detection outputs (boxes, labels, scores) -------
+
+
+@register_model(
+    "ssdlite",
+    task="detection",
+    summary="SSDlite320-MobileNetV3-Large (torchvision, random weights): the SSD of SSD-GRCNN "
+    "and YOLO–GG's one-stage detector; options size, width_mult, min_ratio",
+    input={
+        "channels": 3,
+        "order": "RGB",
+        "range": "[0, 1] (the model normalises to [-1, 1] itself)",
+        "reference_size": (320, 320),
+        "divisible_by": 1,
+    },
+    defaults={"size": 320, "width_mult": 1.0, "min_ratio": 0.2},
+    reference={"num_classes": 15, "size": 320, "width_mult": 1.0, "params": 2_386_700},
+)
+def ssdlite(num_classes: int, **options: Any) -> nn.Module:
+    from semgrasp.models.detector import build_ssdlite
+
+    return build_ssdlite(num_classes, **options)
+
+
+# ---- REM (issue #11): one-stage anchor-grid grasp detector, output N×2×A×channels×G×G -----
+# (final and intermediate heads, layout of semgrasp.grasp_anchors). anchor_sizes "auto" is
+# resolved by the grasp task from the training grasps; a built model needs actual pairs.
+
+_REM_DEFAULTS = {
+    "input_channels": 4,
+    "backbone": "resnet18",
+    "stride": 8,
+    "orientations": 6,
+    "anchor_sizes": "auto",
+    "anchors": 3,
+    "ensemble": True,
+    "rotation_kernel": 3,
+}
+
+
+def _build_rem(num_classes: int, options: dict[str, Any]) -> nn.Module:
+    from semgrasp.models.rem import REM
+
+    options = dict(options)
+    options.pop("anchors", None)  # how many sizes "auto" makes; the sizes themselves decide
+    if isinstance(options.get("anchor_sizes"), str):
+        raise ValueError(
+            "anchor_sizes 'auto' must be resolved to (opening, jaw) pairs first (the grasp "
+            "task does it from the training grasps); or pass e.g. anchor_sizes=[[20, 10]]"
+        )
+    return REM(num_classes=num_classes, **options)
+
+
+@register_model(
+    "rem",
+    task="grasp",
+    summary="REM: ResNet trunk + anchor grid (size anchors, K angle classes + residual) + the "
+    "rotation ensemble module; options backbone, stride, orientations, anchor_sizes, ensemble",
+    input=_grasp_input(4, 224, 1),
+    defaults=_REM_DEFAULTS,
+    reference={
+        "input_channels": 4,
+        "stride": 8,
+        "orientations": 6,
+        "anchors": 3,
+        "params": 895_110,
+    },
+    grasp_output="anchors",
+)
+def rem(num_classes: int | None = None, **options: Any) -> nn.Module:
+    _no_classes(num_classes)
+    return _build_rem(0, options)
+
+
+@register_model(
+    "rem_multitask",
+    task="grasp",
+    summary="multi-task REM: every grasp anchor also predicts the object class (num_classes, "
+    "index = label value, background included), so a target class selects its grasps",
+    input=_grasp_input(4, 224, 1),
+    defaults=_REM_DEFAULTS,
+    reference={
+        "input_channels": 4,
+        "stride": 8,
+        "orientations": 6,
+        "anchors": 3,
+        "num_classes": 15,
+        "params": 912_480,
+    },
+    grasp_output="class_anchors",
+)
+def rem_multitask(num_classes: int | None = None, **options: Any) -> nn.Module:
+    if not num_classes or num_classes < 2:
+        raise ValueError("rem_multitask needs num_classes ≥ 2 (the data's class names)")
+    return _build_rem(int(num_classes), options)

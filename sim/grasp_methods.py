@@ -13,7 +13,12 @@ whole image) and ``box-grcnn`` (GR-ConvNet on the bounding box of the segmenter'
 mask: a box-crop baseline with the same perception as ``mask-grcnn``, so the two differ only
 in box against contour); ``gt-mask-grcnn`` and ``gt-box-grcnn`` give GR-ConvNet the true
 target mask or box (perfect perception: the structures' upper bounds, no segmenter needed).
-``ssd-grcnn`` and ``yolo-gg`` need the detectors of issue #8.
+With a trained box detector (``semgrasp train det``, `--detector`): ``ssd-grcnn`` (GR-ConvNet
+on the crop of the detector's best box of the target class: the main paper's SSD-GRCNN) and
+``yolo-gg`` (detector and grasp network in two threads, fused: the second paper's YOLO–GG,
+`semgrasp.yolo_gg_pipeline`). ``rem``: the multi-task REM
+detector (`--grasp-net` a ``rem_multitask`` checkpoint) alone, the target chosen by the object
+class its grasps predict (no segmenter).
 """
 
 from __future__ import annotations
@@ -220,7 +225,45 @@ def _ground_truth(box: bool) -> Callable[[dict[str, Any]], Method]:
     return build
 
 
+def _ssd_grcnn(options: dict[str, Any]) -> Method:
+    from semgrasp.models.detector import Detector
+    from semgrasp.task_grasp_pipeline import BoxCropPipeline, GraspNet
+
+    detector = Detector.from_checkpoint(options["detector"])
+    return PipelineMethod(
+        BoxCropPipeline(
+            GraspNet.from_checkpoint(options["grasp_net"]),
+            lambda rgb, depth, target: detector.best_box(rgb, target),
+        )
+    )
+
+
+def _yolo_gg(options: dict[str, Any]) -> Method:
+    from semgrasp.models.detector import Detector
+    from semgrasp.task_grasp_pipeline import GraspNet
+    from semgrasp.yolo_gg_pipeline import YoloGGPipeline
+
+    return PipelineMethod(
+        YoloGGPipeline(
+            Detector.from_checkpoint(options["detector"]),
+            GraspNet.from_checkpoint(options["grasp_net"]),
+        )
+    )
+
+
 for _spec in (
+    MethodSpec(
+        "ssd-grcnn",
+        "GR-ConvNet on the detector's best box of the target class (SSD-GRCNN)",
+        _ssd_grcnn,
+        ("detector", "grasp_net"),
+    ),
+    MethodSpec(
+        "yolo-gg",
+        "detector ‖ grasp network in two threads; detector centre + grasp maps (YOLO–GG)",
+        _yolo_gg,
+        ("detector", "grasp_net"),
+    ),
     MethodSpec(
         "mask-grcnn",
         "segmenter + target mask + GR-ConvNet (the main paper's structure)",
@@ -248,3 +291,25 @@ for _spec in (
     ),
 ):
     register_method(_spec)
+
+
+def _rem(options: dict[str, Any]) -> Method:
+    from semgrasp.errors import SemgraspError
+    from semgrasp.task_grasp_pipeline import GraspNet, TaskGraspPipeline
+
+    net = GraspNet.from_checkpoint(options["grasp_net"])
+    if net.anchor_grid is None or not net.anchor_grid.num_classes:
+        raise SemgraspError(
+            f"method 'rem': {options['grasp_net']} is not a rem_multitask checkpoint"
+        )
+    return PipelineMethod(TaskGraspPipeline(None, net, "none"))
+
+
+register_method(
+    MethodSpec(
+        "rem",
+        "multi-task REM: the grasps whose predicted object class is the target (no segmenter)",
+        _rem,
+        ("grasp_net",),
+    )
+)

@@ -53,3 +53,57 @@ def test_grconvnet_learns_generated_scenes(tmp_path):
     line = Engine(cfg, task, tmp_path / "run").fit()
     assert line["step"] == 240
     assert line["val"]["accuracy"] >= 0.7, line["val"]
+
+
+def rem_config(epochs, *extra):
+    return grasp_config(
+        "rem-quick",
+        ["data.size=64", f"train.phases=[{{epochs: {epochs}, batch_size: 8}}]", *extra],
+    )
+
+
+@pytest.mark.slow
+def test_rem_learns_generated_scenes(tmp_path):
+    """160 steps on 64 scenes of 64 px reach >= 80 % rectangle accuracy on 24 held-out scenes."""
+    torch.set_num_threads(1)  # 2 threads on 2 shared cores spin
+    cfg = rem_config(20)
+    task = GraspTask(
+        cfg,
+        train_source=[make_scene(i) for i in range(64)],
+        val_source=[make_scene(1000 + i) for i in range(24)],
+    )
+    assert len(task.model_options()["anchor_sizes"]) == 3  # "auto" resolved from the data
+    line = Engine(cfg, task, tmp_path / "run").fit()
+    assert line["step"] == 160
+    assert line["val"]["accuracy"] >= 0.8, line["val"]
+    net = GraspNet.from_checkpoint(tmp_path / "run" / "checkpoints" / "last.pt")
+    assert net.anchor_grid == task.anchor_grid and net.classes == []
+
+
+@pytest.mark.slow
+def test_multitask_rem_class_selects_the_targets_grasps(tmp_path):
+    """Trained on two-object scenes (a bar and a block), asked for one class, the detector
+    grasps that object: >= 80 % of 24 queries on 12 held-out scenes match the target's own
+    rectangles, and the two targets of a scene get grasps on different objects."""
+    from semgrasp.eval.rectangle_metric import RectangleMetric
+    from semgrasp.task_grasp_pipeline import TaskGraspPipeline
+
+    torch.set_num_threads(1)  # 2 threads on 2 shared cores spin
+    cfg = rem_config(20, "model.name=rem_multitask")
+    scenes = [make_scene(i, objects=2) for i in range(64)]
+    task = GraspTask(cfg, train_source=scenes, val_source=scenes[:8])
+    Engine(cfg, task, tmp_path / "run").fit()
+    net = GraspNet.from_checkpoint(tmp_path / "run" / "checkpoints" / "last.pt")
+    assert net.classes == ["_background_", "bar", "block"]
+    pipeline = TaskGraspPipeline(None, net, "none")
+    metric, other = RectangleMetric(), RectangleMetric()
+    for seed in range(2000, 2012):
+        scene = make_scene(seed, objects=2)
+        for k, target in ((0, "bar"), (1, "block")):
+            result = pipeline.predict(scene.image, scene.depth, target)
+            assert result.found, result.reason
+            own, wrong = scene.instances[k].grasps, scene.instances[1 - k].grasps
+            metric.update(result.grasp[None], None, own, image_id=f"{seed}{target}")
+            other.update(result.grasp[None], None, wrong, image_id=f"{seed}{target}")
+    assert metric.compute()["accuracy"] >= 0.8, metric.compute()
+    assert other.compute()["accuracy"] <= 0.1, other.compute()

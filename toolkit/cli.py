@@ -76,9 +76,22 @@ COMMANDS: tuple[Command, ...] = (
         "predict grasp", "semgrasp.commands.predict_grasp", "the target's grasp as JSON + figure"
     ),
     Command(
+        "demo", "semgrasp.commands.demo", "the end-to-end run on generated data, with a report"
+    ),
+    Command("train det", "semgrasp.commands.train_det", "train the SSDlite box detector"),
+    Command(
+        "eval det",
+        "semgrasp.commands.eval_det",
+        "score a detector: COCO mAP, precision, recall, misdetections, omissions, time",
+    ),
+    Command(
         "bench pipeline",
         "semgrasp.commands.bench_pipeline",
         "per-stage latency of the task-grasp pipeline against GR-ConvNet alone",
+    ),
+    Command("report", "semgrasp.commands.report", "leaderboard (Markdown, HTML, CSV) of records"),
+    Command(
+        "score", "semgrasp.commands.score", "check a suite's thresholds (JUnit XML, exit 1 on fail)"
     ),
 )
 

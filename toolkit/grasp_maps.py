@@ -84,7 +84,9 @@ def grasp_maps(
     return maps
 
 
-def _smooth(image: np.ndarray, sigma: float) -> np.ndarray:
+def smooth_map(image: np.ndarray, sigma: float) -> np.ndarray:
+    """`image` (float32) blurred by a Gaussian of `sigma` pixels, truncated at 4 σ, edges
+    replicated; `sigma` ≤ 0 leaves it as it is."""
     import cv2
 
     image = np.asarray(image, dtype=np.float32)
@@ -120,7 +122,7 @@ def decode_grasps(
     """
     import cv2
 
-    q = _smooth(quality, sigma_quality)
+    q = smooth_map(quality, sigma_quality)
     if q.ndim != 2:
         raise DataError(None, "quality", f"maps must be (H, W), got shape {q.shape}")
     for name, array in (("cos", cos), ("sin", sin), ("width", width)):
@@ -145,9 +147,9 @@ def decode_grasps(
     xy = centroids[kept]
     cols = np.clip(np.rint(xy[:, 0]).astype(int), 0, q.shape[1] - 1)
     rows = np.clip(np.rint(xy[:, 1]).astype(int), 0, q.shape[0] - 1)
-    c2 = _smooth(cos, sigma_angle)[rows, cols]
-    s2 = _smooth(sin, sigma_angle)[rows, cols]
+    c2 = smooth_map(cos, sigma_angle)[rows, cols]
+    s2 = smooth_map(sin, sigma_angle)[rows, cols]
     theta = (np.arctan2(s2, c2) / 2 + math.pi / 2) % math.pi - math.pi / 2
-    opening = _smooth(width, sigma_width)[rows, cols].astype(np.float64) * width_scale
+    opening = smooth_map(width, sigma_width)[rows, cols].astype(np.float64) * width_scale
     grasps = np.column_stack([xy, theta, opening, opening * jaw_ratio])
     return grasps.astype(np.float64), strength[kept]

@@ -3,19 +3,28 @@
 Config layout (recipes in ``semgrasp/recipes/grasp-*.yaml``; every key may be set with
 ``key=value`` overrides):
 
-    model: {name: grconvnet | ggcnn | ggcnn2, options: {<builder options>}}
-           (``input_channels`` follows ``data.inputs``)
+    model: {name: grconvnet | ggcnn | ggcnn2 | rem | rem_multitask,
+            options: {<builder options>}} (``input_channels`` follows ``data.inputs``)
     data:  {format: clutter | cornell, root, train_split, val_split (clutter: ImageSets
-            names), split_file, fold (cornell: a ``semgrasp split`` JSON and the fold to use),
+            names), split_file, fold (a ``semgrasp split`` JSON and the fold to use: needed
+            for Cornell; for clutter it replaces train_split / val_split),
             size, inputs, mask_mode, crop_size, depth_scale, legacy_gt_crop, rotation_deg,
             zoom, translate, max_pixels}
-    loss:  auto | smooth_l1 | mse   (auto: smooth L1 for GR-ConvNet, MSE for GG-CNN)
+    loss:  auto | smooth_l1 | mse   (auto: smooth L1 for GR-ConvNet, MSE for GG-CNN, the
+           anchor loss for REM)
     train: see semgrasp.engine.TRAIN_DEFAULTS
 
 Targets and views: `semgrasp.datasets.grasp_dataset`. The loss is the sum over the four maps
 (quality, cos 2θ, sin 2θ, width) of the mean per-pixel loss. The validation metric is the
 rectangle metric (top-1, 30°, IoU > 0.25) with predictions mapped back to image pixels and
 scored against every ground-truth rectangle of the item.
+
+Anchor-grid detectors (a registered ``grasp_output`` of ``anchors`` / ``class_anchors``:
+REM) train on `semgrasp.grasp_anchors` targets instead: ``anchor_sizes: auto`` becomes
+``model.options.anchors`` sizes from the training grasps (`anchor_sizes_from_grasps`, in view
+pixels of the unaugmented view), the multi-task variant's classes are the training data's
+class names, and the loss is `anchor_loss` of the final plus `anchor_loss` of the intermediate
+head (weight `INTERMEDIATE_WEIGHT`).
 """
 
 from __future__ import annotations
@@ -58,6 +67,8 @@ GRASP_DEFAULTS: dict[str, Any] = {
     "train": {**TRAIN_DEFAULTS, "monitor": "accuracy"},
 }
 DEFAULT_LOSS = {"ggcnn": "mse", "ggcnn2": "mse"}  # GR-ConvNet and anything else: smooth_l1
+ANCHOR_OUTPUTS = ("anchors", "class_anchors")
+INTERMEDIATE_WEIGHT = 1.0  # REM's intermediate head: supervised like the final one
 
 
 def grasp_config(
@@ -112,58 +123,87 @@ def grasp_sources(data: Mapping[str, Any]) -> tuple[Sequence[Any], Sequence[Any]
 
     if not data.get("root"):
         raise SemgraspError("data.root: name the grasp data folder (--data)")
-    if data["format"] == "clutter":
-        val = ClutterSource(data["root"], data["val_split"], max_pixels=data["max_pixels"])
-        train = ClutterSource(data["root"], data["train_split"], max_pixels=data["max_pixels"])
+    if data["format"] not in ("clutter", "cornell"):
+        raise SemgraspError(f"data.format: {data['format']!r} is not clutter or cornell")
+    options = {"max_pixels": data["max_pixels"]}
+    if data["format"] == "clutter" and not data.get("split_file"):
+        val = ClutterSource(data["root"], data["val_split"], **options)
+        train = ClutterSource(data["root"], data["train_split"], **options)
         return train, (val if data.get("val_split") else None)
-    if data["format"] == "cornell":
-        if not data.get("split_file"):
-            raise SemgraspError(
-                "data.split_file: Cornell training needs a split file (semgrasp split … -o FILE)"
-            )
-        from semgrasp.datasets.splits import read_split
-
-        folds = read_split(data["split_file"])
-        fold = int(data["fold"])
-        if not 0 <= fold < len(folds):
-            raise SemgraspError(f"data.fold: {fold} is not a fold of {data['split_file']}")
-        train_stems, val_stems = folds[fold]
-        options = {"max_pixels": data["max_pixels"]}
-        return CornellSource(data["root"], train_stems, **options), CornellSource(
-            data["root"], val_stems, **options
+    if not data.get("split_file"):
+        raise SemgraspError(
+            "data.split_file: Cornell training needs a split file (semgrasp split … -o FILE)"
         )
-    raise SemgraspError(f"data.format: {data['format']!r} is not clutter or cornell")
+    from semgrasp.datasets.splits import read_split
+
+    folds = read_split(data["split_file"])
+    fold = int(data["fold"])
+    if not 0 <= fold < len(folds):
+        raise SemgraspError(f"data.fold: {fold} is not a fold of {data['split_file']}")
+    train_stems, val_stems = folds[fold]
+    source = ClutterSource if data["format"] == "clutter" else CornellSource
+    return source(data["root"], train_stems, **options), source(data["root"], val_stems, **options)
 
 
 def decode_outputs(
-    outputs: torch.Tensor, matrices: torch.Tensor | np.ndarray, *, top_k: int = 1
+    outputs: torch.Tensor,
+    matrices: torch.Tensor | np.ndarray,
+    *,
+    top_k: int = 1,
+    anchor_grid: Any | None = None,
 ) -> list[tuple[np.ndarray, np.ndarray]]:
     """Decode N×4×S×S network maps into, per item, ``(grasps (K, 5) in image pixels, scores)``
-    through `semgrasp.grasp_maps.decode_grasps` and each item's image → network `matrices`."""
+    through `semgrasp.grasp_maps.decode_grasps` and each item's image → network `matrices`.
+    With an `anchor_grid`, `outputs` are an anchor detector's (N×2×A×channels×G×G, the final
+    head first), decoded by `semgrasp.grasp_anchors.decode_anchor_outputs`."""
     from semgrasp.datasets.grasp_dataset import grasps_to_image
     from semgrasp.grasp_maps import DEFAULT_WIDTH_SCALE, decode_grasps
 
-    maps = outputs.detach().float().cpu().numpy()
     matrices = np.asarray(matrices.cpu() if torch.is_tensor(matrices) else matrices, np.float64)
-    results = []
-    for item, matrix in zip(maps, matrices, strict=True):
-        grasps, scores = decode_grasps(*item, width_scale=DEFAULT_WIDTH_SCALE, top_k=top_k)
-        results.append((grasps_to_image(grasps, matrix), scores))
-    return results
+    if anchor_grid is not None:
+        from semgrasp.grasp_anchors import decode_anchor_outputs
+
+        decoded = decode_anchor_outputs(anchor_grid, outputs[:, 0], top_k=top_k)
+    else:
+        maps = outputs.detach().float().cpu().numpy()
+        decoded = [
+            decode_grasps(*item, width_scale=DEFAULT_WIDTH_SCALE, top_k=top_k) for item in maps
+        ]
+    return [
+        (grasps_to_image(grasps, matrix), scores)
+        for (grasps, scores), matrix in zip(decoded, matrices, strict=True)
+    ]
+
+
+def training_view_grasps(source: Sequence[Any], data: Mapping[str, Any]) -> np.ndarray:
+    """(N, 5) every grasp of `source` in the pixels of its unaugmented network view."""
+    from semgrasp.geometry import transform_grasps
+
+    view = view_settings(data, train=False)
+    parts = [np.zeros((0, 5))]
+    for index in range(len(source)):
+        sample = source[index]
+        parts.append(transform_grasps(sample.all_grasps(), view.matrix(sample.size)))
+    return np.concatenate(parts)
 
 
 class GraspTargets:
-    """A batch's targets: maps (N×4×S×S), ground truth (N×MAX×5, NaN-padded), matrices."""
+    """A batch's targets: maps (N×4×S×S) or anchor targets (a dict of batched
+    `encode_grasps` arrays), ground truth (N×MAX×5, NaN-padded), matrices."""
 
     def __init__(self, batch: Mapping[str, Any], device: torch.device) -> None:
-        self.maps = batch["maps"].to(device, non_blocking=True)
+        self.maps = batch["maps"].to(device, non_blocking=True) if "maps" in batch else None
+        self.anchors = {
+            key: value.to(device, non_blocking=True)
+            for key, value in batch.get("anchors", {}).items()
+        }
         self.grasps = batch["grasps"]
         self.counts = batch["count"]
         self.matrices = batch["matrix"]
         self.indices = batch["index"]
 
     def __len__(self) -> int:
-        return int(self.maps.shape[0])
+        return int(self.matrices.shape[0])
 
     def ground_truth(self, k: int) -> np.ndarray:
         return self.grasps[k, : int(self.counts[k])].numpy()
@@ -222,26 +262,63 @@ class GraspTask:
         if train_source is None:
             train_source, val_source = grasp_sources(data)
         self.train_source, self.val_source = train_source, val_source
+        from semgrasp.models import model_info
+
+        name = config["model"]["name"]
+        self.grasp_output = model_info(name).grasp_output
+        self.options = {**config["model"]["options"], "input_channels": self.input_channels}
+        self.classes: list[str] = []
+        self.anchor_grid = None
         loss = config.get("loss", "auto")
-        if loss == "auto":
-            loss = DEFAULT_LOSS.get(config["model"]["name"], "smooth_l1")
-        if loss not in ("smooth_l1", "mse"):
+        if self.grasp_output in ANCHOR_OUTPUTS:
+            if loss != "auto":
+                raise SemgraspError(f"loss: {name} trains with its anchor loss (loss: auto)")
+            self._resolve_anchors(model_info(name).defaults)
+            loss = "anchor"
+        elif loss == "auto":
+            loss = DEFAULT_LOSS.get(name, "smooth_l1")
+        if loss not in ("smooth_l1", "mse", "anchor"):
             raise SemgraspError(f"loss: {loss!r} is not auto, smooth_l1 or mse")
         self.loss_name = loss
 
+    def _resolve_anchors(self, defaults: Mapping[str, Any]) -> None:
+        """Anchor sizes ("auto": from the training grasps) and, for the multi-task variant,
+        the classes; then the `AnchorGrid` the data are encoded on."""
+        from semgrasp.grasp_anchors import anchor_sizes_from_grasps, grid_from_options
+
+        if self.config["data"]["mask_mode"] != "none":
+            raise SemgraspError("data.mask_mode: anchor detectors take whole images (none)")
+        options = {**defaults, **self.options}
+        if options.get("anchor_sizes") == "auto":
+            self.options["anchor_sizes"] = anchor_sizes_from_grasps(
+                training_view_grasps(self.train_source, self.config["data"]),
+                int(options["anchors"]),
+            )
+        if self.grasp_output == "class_anchors":
+            names = getattr(self.train_source, "class_names", None)
+            self.classes = list(names() if callable(names) else self.train_source[0].class_names)
+        self.anchor_grid = grid_from_options({**options, **self.options}, len(self.classes))
+
     def model_options(self) -> dict[str, Any]:
-        return {**self.config["model"]["options"], "input_channels": self.input_channels}
+        return dict(self.options)
 
     def build_model(self) -> nn.Module:
         from semgrasp.models import build_model
 
-        return build_model(self.config["model"]["name"], **self.model_options())
+        classes = {"num_classes": len(self.classes)} if self.classes else {}
+        return build_model(self.config["model"]["name"], **classes, **self.model_options())
 
     def _dataset(self, source: Sequence[Any], train: bool):
         from semgrasp.datasets.grasp_dataset import GraspDataset
 
         view = view_settings(self.config["data"], train=train)
-        return GraspDataset(source, view, train=train, seed=int(self.config["train"]["seed"]))
+        return GraspDataset(
+            source,
+            view,
+            train=train,
+            seed=int(self.config["train"]["seed"]),
+            anchor_grid=self.anchor_grid,
+        )
 
     def train_dataset(self):
         return self._dataset(self.train_source, train=True)
@@ -254,6 +331,12 @@ class GraspTask:
         return model(inputs), GraspTargets(batch, device)
 
     def loss(self, outputs: torch.Tensor, targets: GraspTargets) -> torch.Tensor:
+        if self.anchor_grid is not None:
+            from semgrasp.grasp_anchors import anchor_loss
+
+            final = anchor_loss(self.anchor_grid, outputs[:, 0], targets.anchors)
+            middle = anchor_loss(self.anchor_grid, outputs[:, 1], targets.anchors)
+            return final + INTERMEDIATE_WEIGHT * middle
         loss_fn = F.smooth_l1_loss if self.loss_name == "smooth_l1" else F.mse_loss
         outputs = outputs.float()
         return sum(loss_fn(outputs[:, k], targets.maps[:, k]) for k in range(4))
@@ -262,7 +345,9 @@ class GraspTask:
         return GraspAccuracy(legacy_gt_crop=bool(self.config["data"]["legacy_gt_crop"]))
 
     def update_metric(self, metric: GraspAccuracy, outputs: torch.Tensor, targets: GraspTargets):
-        metric.update(decode_outputs(outputs, targets.matrices), targets)
+        metric.update(
+            decode_outputs(outputs, targets.matrices, anchor_grid=self.anchor_grid), targets
+        )
 
     def checkpoint_fields(self) -> dict[str, Any]:
         data = self.config["data"]
@@ -270,7 +355,7 @@ class GraspTask:
             "task": self.name,
             "builder": self.config["model"]["name"],
             "model_options": self.model_options(),
-            "classes": [],
+            "classes": list(self.classes),
             "input_size": int(data["size"]),
             "grasp_view": {
                 key: data[key]

@@ -70,19 +70,39 @@ def _clock(device: Any) -> float:
 
 
 class GraspNet:
-    """A trained grasp-map network with the view it was trained with.
+    """A trained grasp network with the view it was trained with.
 
     `view` is a `semgrasp.datasets.grasp_dataset.ViewSettings` (no augmentation at inference);
-    `top_k` grasps are decoded per call.
+    `top_k` grasps are decoded per call. `anchor_grid`: the model's
+    `semgrasp.grasp_anchors.AnchorGrid` for an anchor detector (REM), None for grasp maps;
+    `classes`: the class names of a multi-task detector (index = class id), else empty.
     """
 
-    def __init__(self, model: Any, view: Any, device: Any = "cpu", *, top_k: int = 1) -> None:
+    def __init__(
+        self,
+        model: Any,
+        view: Any,
+        device: Any = "cpu",
+        *,
+        top_k: int = 1,
+        classes: Sequence[str] = (),
+    ) -> None:
         import torch
 
         self.device = torch.device(device)
         self.model = model.eval().to(self.device)
         self.view = view
         self.top_k = int(top_k)
+        self.anchor_grid = getattr(model, "anchor_grid", None)
+        self.classes = list(classes)
+
+    def decode(self, outputs: Any, matrices: Any, top_k: int | None = None):
+        """Per item, (grasps (K, 5) image pixels, scores) of a forward pass's `outputs`
+        (`semgrasp.grasp_task.decode_outputs`; `matrices`: image → view, N×3×3)."""
+        from semgrasp.grasp_task import decode_outputs
+
+        k = self.top_k if top_k is None else top_k
+        return decode_outputs(outputs, matrices, top_k=k, anchor_grid=self.anchor_grid)
 
     @classmethod
     def from_checkpoint(cls, path: str | os.PathLike[str], device: Any = "cpu", **options: Any):
@@ -95,7 +115,7 @@ class GraspNet:
         if checkpoint.get("task") != "grasp" or "grasp_view" not in checkpoint:
             raise DataError(path, "task", "not a grasp-network checkpoint (semgrasp train grasp)")
         view = ViewSettings(**checkpoint["grasp_view"])
-        return cls(model, view, device, **options)
+        return cls(model, view, device, classes=checkpoint.get("classes") or (), **options)
 
     @property
     def legacy_gt_crop(self) -> bool:
@@ -252,7 +272,7 @@ class TaskGraspPipeline:
         view_keep = moved.instances[0].mask if (keep is not None and moved.instances) else None
         masked = _clock(device)
         times["masking"] = masked - segmented
-        result = self._grasp(inputs, matrix, view_keep, times, masked)
+        result = self._grasp(inputs, matrix, view_keep, times, masked, target)
         result.mask = keep
         times["total"] = _clock(device) - start
         return result
@@ -264,6 +284,7 @@ class TaskGraspPipeline:
         view_keep: np.ndarray | None,
         times: dict[str, float],
         started: float,
+        target: str | None = None,
     ) -> GraspResult:
         import torch
 
@@ -275,6 +296,8 @@ class TaskGraspPipeline:
             maps = net.model(torch.from_numpy(inputs)[None].to(net.device)).float()
         forwarded = _clock(net.device)
         times["grasp_net"] = forwarded - started
+        if net.anchor_grid is not None:
+            return self._anchor_grasp(maps, matrix, view_keep, times, forwarded, target)
         quality, cos, sin, width = maps[0].cpu().numpy()
         if view_keep is not None and self.restrict_to_mask:
             quality = np.where(view_keep, quality, 0.0).astype(np.float32)
@@ -300,6 +323,49 @@ class TaskGraspPipeline:
             )
         return GraspResult(
             grasps[0], float(scores[0]), None, times, grasps=grasps, qualities=scores, maps=decoded
+        )
+
+    def _anchor_grasp(
+        self,
+        outputs: Any,
+        matrix: np.ndarray,
+        view_keep: np.ndarray | None,
+        times: dict[str, float],
+        forwarded: float,
+        target: str | None,
+    ) -> GraspResult:
+        """An anchor detector's best grasps: on the kept pixels (`restrict_to_mask`) and, for
+        a multi-task detector given a `target`, of anchors whose object class is the target."""
+        from semgrasp.datasets.grasp_dataset import grasps_to_image
+        from semgrasp.grasp_anchors import decode_fields, grasps_from_fields
+
+        net = self.grasp_net
+        target_class = None
+        if net.anchor_grid.num_classes and target is not None:
+            if target not in net.classes[1:]:
+                raise SemgraspError(
+                    f"target {target!r} is not a class of the grasp detector "
+                    f"({', '.join(net.classes[1:])})"
+                )
+            target_class = net.classes.index(target)
+        (fields,) = decode_fields(net.anchor_grid, outputs[:, 0])
+        keep = view_keep if self.restrict_to_mask else None
+        grasps, scores = grasps_from_fields(
+            net.anchor_grid, fields, top_k=net.top_k, target_class=target_class, keep=keep
+        )
+        grasps = grasps_to_image(grasps, matrix)
+        times["decoding"] = _clock(net.device) - forwarded
+        if not len(grasps):
+            why = f"no anchor of class {target!r}" if target_class is not None else "no anchor"
+            return GraspResult(None, 0.0, None, times, reason=f"no grasp: {why} on the target")
+        return GraspResult(
+            grasps[0],
+            float(scores[0]),
+            None,
+            times,
+            grasps=grasps,
+            qualities=scores,
+            maps={"matrix": matrix},
         )
 
 

@@ -174,3 +174,48 @@ def test_train_eval_and_task_grasp_commands_on_a_clutter_folder(tmp_path, capsys
     }
     assert all(m["n"] == 6 for m in methods.values())  # 3 images × 2 target classes
     assert "| GR-ConvNet alone |" in task.with_suffix(".md").read_text()
+
+
+def test_train_and_eval_grasp_on_real_cornell_files(shared_fixtures, tmp_path):
+    """The Cornell path end to end on the real files: two real RGB-D views, each given one of
+    the two real rectangle files (with their NaN rows), k-fold split, train, eval per fold."""
+    import shutil
+
+    source = shared_fixtures / "cornell"
+    data = tmp_path / "cornell"
+    data.mkdir()
+    for stem, rectangles in (("pcd0100", "pcd0132"), ("pcd0101", "pcd0165")):
+        for suffix in ("r.png", "d.tiff"):
+            shutil.copy(source / f"{stem}{suffix}", data / f"{stem}{suffix}")
+        shutil.copy(source / f"{rectangles}cpos.txt", data / f"{stem}cpos.txt")
+    split = tmp_path / "split.json"
+    argv = ["split", str(data), "--format", "cornell", "--kind", "kfold", "--folds", "2"]
+    assert main([*argv, "--out", str(split)]) == 0
+    runs = tmp_path / "runs"
+    checkpoints = []
+    for fold in (0, 1):
+        argv = ["train", "grasp", "--recipe", "cornell", "--data", str(data)]
+        argv += ["--split-file", str(split), "--fold", str(fold), "--name", f"f{fold}"]
+        argv += ["--runs-dir", str(runs), "data.size=64", "model.options={channel_size: 8}"]
+        assert main([*argv, "train.phases=[{epochs: 1, batch_size: 1}]"]) == 0
+        checkpoints.append(str(runs / f"f{fold}" / "checkpoints" / "last.pt"))
+    out = tmp_path / "eval.json"
+    argv = ["eval", "grasp", "--checkpoint", *checkpoints, "--data", str(data)]
+    assert main([*argv, "--split-file", str(split), "--out", str(out)]) == 0
+    record = json.loads(out.read_text())
+    assert [fold["n"] for fold in record["folds"]] == [1, 1]  # each fold scores its held-out view
+    assert record["same_checkpoint_all_folds"] is False and record["legacy_gt_crop"] is False
+    assert all(0.0 <= fold["accuracy"] <= 1.0 for fold in record["folds"])
+
+
+def test_another_model_than_the_recipes_drops_the_recipes_builder_options(tmp_path):
+    from grasp_scenes import write_clutter_folder
+
+    from semgrasp.checkpoint import load_checkpoint
+
+    data = write_clutter_folder(tmp_path / "data")
+    argv = ["train", "grasp", "--data", str(data), "--model", "ggcnn", "--name", "g"]
+    argv += ["--runs-dir", str(tmp_path / "runs"), "data.size=64"]
+    assert main([*argv, "train.phases=[{epochs: 1, batch_size: 3}]"]) == 0
+    saved = load_checkpoint(tmp_path / "runs" / "g" / "checkpoints" / "last.pt")
+    assert saved["builder"] == "ggcnn" and "channel_size" not in saved["model_options"]

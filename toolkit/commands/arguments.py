@@ -3,7 +3,11 @@
 from __future__ import annotations
 
 import contextlib
+import datetime as dt
+import os
 from collections.abc import Callable, Iterator
+from pathlib import Path
+from typing import Any
 
 from semgrasp.errors import SemgraspError
 
@@ -45,3 +49,25 @@ def progress_bar(description: str, *, quiet: bool = False) -> Iterator[Callable[
         yield progress
     finally:
         bar.stop()
+
+
+def training_config(args: Any, load: Callable[..., dict[str, Any]]) -> dict[str, Any]:
+    """A `train …` command's config: with ``--resume`` the saved ``runs/<name>/config.yaml``,
+    else ``--recipe``; ``KEY=VALUE`` overrides applied. `load` is the task's config loader
+    (``load(recipe, overrides)`` / ``load(saved=…, overrides=…)``)."""
+    if args.resume:
+        if not args.name:
+            raise SemgraspError("--resume needs the --name of the run to continue")
+        saved = Path(args.runs_dir) / args.name / "config.yaml"
+        return load(saved=saved, overrides=args.overrides)
+    return load(args.recipe, args.overrides)
+
+
+def run_directory(args: Any, config: dict[str, Any]) -> Path:
+    """Names the run in ``config["name"]`` (``--name``, the config's, else the model and the UTC
+    time) and returns ``<--runs-dir>/<name>``."""
+    if not (args.name or config.get("name")) and int(os.environ.get("WORLD_SIZE", "1")) > 1:
+        raise SemgraspError("under torchrun, give the run a --name (every process must agree)")
+    stamp = dt.datetime.now(dt.timezone.utc).strftime("%Y%m%d-%H%M%S")
+    config["name"] = args.name or config.get("name") or f"{config['model']['name']}-{stamp}"
+    return Path(args.runs_dir) / config["name"]

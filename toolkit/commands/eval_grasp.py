@@ -6,10 +6,6 @@ import argparse
 import re
 from pathlib import Path
 
-CLUTTER_SCENE_RULE = (
-    r"^(.+_\d+)_[^_]+$"  # <preset>_<scene>_<view>: the views of a scene share objects
-)
-
 
 def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
@@ -48,7 +44,11 @@ def folds_for(args: argparse.Namespace, fmt: str) -> tuple[list, dict]:
     from semgrasp.errors import SemgraspError
 
     if args.split_file:
-        return splits.read_split(args.split_file), {"split_file": str(args.split_file)}
+        folds = splits.read_split(args.split_file)
+        return folds, {
+            "split_file": str(args.split_file),
+            "split": splits.split_file_kind(args.split_file),
+        }
     if fmt == "clutter" and args.split not in ("image", "object"):
         return [([], ClutterSource(args.data, args.split).stems)], {"split_list": args.split}
     if args.split not in ("image", "object"):
@@ -56,7 +56,9 @@ def folds_for(args: argparse.Namespace, fmt: str) -> tuple[list, dict]:
     if fmt == "clutter":
         stems = ClutterSource(args.data).stems
         # the views of one scene show the same objects; a stem of another form is its own
-        objects = {stem: (re.match(CLUTTER_SCENE_RULE, stem) or [stem, stem])[1] for stem in stems}
+        objects = {
+            stem: (re.match(splits.CLUTTER_SCENE_RULE, stem) or [stem, stem])[1] for stem in stems
+        }
     else:
         source = CornellSource(args.data)
         stems = source.stems

@@ -17,14 +17,45 @@ def configure(parser: argparse.ArgumentParser) -> None:
         "'blank' rows feed the --grasp network, as the paper feeds a plain GR-ConvNet)",
     )
     parser.add_argument("--channel-grasp", help="checkpoint trained with --mask-mode channel")
+    parser.add_argument(
+        "--rem",
+        help="multi-task REM checkpoint (train grasp --model rem_multitask): a row where the "
+        "grasps' predicted object class selects the target, no segmenter",
+    )
+    parser.add_argument(
+        "--det", help="detector checkpoint (semgrasp train det): SSD-GRCNN and YOLO–GG rows"
+    )
+    parser.add_argument(
+        "--yolo-gg-grasp",
+        help="YOLO–GG's grasp network (e.g. a GG-CNN checkpoint; default: --grasp)",
+    )
+    parser.add_argument(
+        "--by-objects",
+        action="store_true",
+        help="with --det: YOLO–GG's Table 4 (recognition accuracy and time, grasp accuracy "
+        "per number of objects in the image)",
+    )
+    parser.add_argument(
+        "--score-threshold",
+        type=float,
+        default=0.5,
+        help="detector confidence for --by-objects recognition accuracy (default 0.5)",
+    )
     parser.add_argument("--device", default="cpu", help="cpu (default), cuda …")
     parser.add_argument("--out", help="JSON record (default: beside --grasp)")
     parser.add_argument("--table", help="Markdown table (default: beside the record)")
 
 
+SSD_GRCNN = "SSD-GRCNN (detector box)"
+YOLO_GG = "YOLO–GG (detector centre + grasp maps, 2 threads)"
+YOLO_GG_SERIAL = "YOLO–GG, the two networks one after the other (latency reference)"
+REM_ROW = "multi-task REM (grasp class = target)"
+
+
 def run(args: argparse.Namespace) -> int:
     from semgrasp.atomic import atomic_write_text
     from semgrasp.datasets.grasp_dataset import ClutterSource
+    from semgrasp.errors import SemgraspError
     from semgrasp.eval.task_grasp import evaluate_task_grasp
     from semgrasp.records import write_record
     from semgrasp.task_grasp_pipeline import GraspNet, TaskGraspPipeline, load_segmenter
@@ -65,8 +96,43 @@ def run(args: argparse.Namespace) -> int:
         methods[f"mask-guided ({mode}, ground-truth mask: oracle)"] = lambda s, t, m, b, p=oracle: (
             p.predict(s.image, s.depth, t, mask=m, background=background(s))
         )
+    if args.rem:
+        rem_net = GraspNet.from_checkpoint(args.rem, args.device)
+        if rem_net.anchor_grid is None or not rem_net.anchor_grid.num_classes:
+            raise SemgraspError(f"--rem {args.rem}: not a multi-task REM checkpoint")
+        rem = TaskGraspPipeline(None, rem_net, "none")
+        methods[REM_ROW] = lambda s, t, m, b: rem.predict(s.image, s.depth, t)
+    detector, yolo_gg = None, None
+    if args.det:
+        from semgrasp.models.detector import Detector
+        from semgrasp.task_grasp_pipeline import BoxCropPipeline
+        from semgrasp.yolo_gg_pipeline import YoloGGPipeline
+
+        detector = Detector.from_checkpoint(args.det, args.device)
+        ssd_grcnn = BoxCropPipeline(
+            alone.grasp_net, lambda rgb, depth, target: detector.best_box(rgb, target)
+        )
+        gg_net = (
+            GraspNet.from_checkpoint(args.yolo_gg_grasp, args.device)
+            if args.yolo_gg_grasp
+            else alone.grasp_net
+        )
+        yolo_gg = YoloGGPipeline(detector, gg_net)
+        serial = YoloGGPipeline(detector, gg_net, parallel=False)
+        methods[SSD_GRCNN] = lambda s, t, m, b: ssd_grcnn.predict(s.image, s.depth, t)
+        methods[YOLO_GG] = lambda s, t, m, b: yolo_gg.predict(s.image, s.depth, t)
+        methods[YOLO_GG_SERIAL] = lambda s, t, m, b: serial.predict(s.image, s.depth, t)
+    elif args.by_objects:
+        raise SemgraspError("--by-objects needs a detector (--det)")
     metric = evaluate_task_grasp(source, methods)
     results = metric.compute()
+    table4 = None
+    if args.by_objects:
+        from semgrasp.eval.objects_table import objects_table
+
+        table4 = objects_table(
+            source, detector, results[YOLO_GG]["per_query"], score_threshold=args.score_threshold
+        )
     lines = [
         "| method | target-object accuracy | queries | no grasp | median ms |",
         "|---|---|---|---|---|",
@@ -76,6 +142,19 @@ def run(args: argparse.Namespace) -> int:
             f"| {name} | {r['accuracy']:.3f} ({r['correct']}/{r['n']}) | {r['n']} | "
             f"{r['no_grasp']} | {r['median_ms']:.1f} |"
         )
+    if table4 is not None:
+        lines += [
+            "",
+            f"YOLO–GG by number of objects (recognition at score ≥ {args.score_threshold}):",
+            "",
+            "| objects | images | recognition accuracy | recognition ms | grasp accuracy |",
+            "|---|---|---|---|---|",
+        ]
+        lines += [
+            f"| {r['objects']} | {r['images']} | {r['recognition_accuracy']:.3f} | "
+            f"{r['recognition_ms']:.1f} | {r['grasp_accuracy']:.3f} ({r['grasp_queries']}) |"
+            for r in table4
+        ]
     table = "\n".join(lines) + "\n"
     out = (
         Path(args.out)
@@ -92,7 +171,18 @@ def run(args: argparse.Namespace) -> int:
             "seg": args.seg,
             "blank": args.blank_grasp,
             "channel": args.channel_grasp,
+            "det": args.det,
+            "yolo_gg_grasp": args.yolo_gg_grasp,
+            "rem": args.rem,
         },
+        yolo_gg={
+            "threads": 2,
+            "fusion": "class + centre from the detector, angle, width and "
+            "quality from the grasp maps near it (docs/detection.md)",
+        }
+        if args.det
+        else None,
+        by_objects=table4,
         legacy_gt_crop=False,  # queries are never cropped about the labels here
         trained_with_legacy_gt_crop=sorted(
             name

@@ -20,6 +20,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--objects", type=int, default=10, help="objects per scene (default 10)")
     parser.add_argument("--segmenter", default=None, help="segmentation checkpoint (methods)")
     parser.add_argument("--grasp-net", default=None, help="grasp network checkpoint (methods)")
+    parser.add_argument("--detector", default=None, help="detector checkpoint (ssd-grcnn, yolo-gg)")
     parser.add_argument(
         "--figure", type=int, default=6, metavar="N", help="trials drawn in the figure (default 6)"
     )
@@ -51,7 +52,7 @@ def run(args: argparse.Namespace) -> int:
     if args.objects < 1:
         raise SemgraspError("--objects: at least 1")
     settings = GraspSettings(preset=args.preset, objects=args.objects, size=size)
-    options = {"segmenter": args.segmenter, "grasp_net": args.grasp_net}
+    options = {"segmenter": args.segmenter, "grasp_net": args.grasp_net, "detector": args.detector}
     with progress_bar(f"sim grasp {args.method}", quiet=args.quiet) as progress:
         record, figure = run_grasp_trials(
             args.method,

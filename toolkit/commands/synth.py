@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 
 PRESET_NAMES = ("dense", "discrete", "demo")
 
@@ -17,6 +18,12 @@ def configure(parser: argparse.ArgumentParser) -> None:
         "(small, both layouts; the demo's and CI's data)",
     )
     parser.add_argument("--scenes", type=int, default=10, help="number of scenes (default 10)")
+    parser.add_argument(
+        "--objects",
+        default=None,
+        metavar="N or MIN-MAX",
+        help="objects dropped per scene, e.g. 3 or 2-4 (default: the preset's range)",
+    )
     parser.add_argument("--seed", type=int, default=0, help="the same seed gives the same bytes")
     parser.add_argument(
         "--size", default=None, help="image size WxH (default: the preset's, 640x480 or 160x120)"
@@ -51,10 +58,13 @@ def run(args: argparse.Namespace) -> int:
 
     from semgrasp.commands.arguments import parse_size, progress_bar
     from semgrasp.errors import SemgraspError
-    from semgrasp.sim.synth import generate
+    from semgrasp.sim.synth import PRESETS, generate
 
     if args.scenes < 1:
         raise SemgraspError("--scenes: at least 1")
+    preset = PRESETS[args.preset]
+    if args.objects:
+        preset = dataclasses.replace(preset, objects=_object_range(args.objects))
     size = None
     if args.size:
         height, width = parse_size(args.size)
@@ -62,7 +72,7 @@ def run(args: argparse.Namespace) -> int:
     with progress_bar(f"synth {args.preset}", quiet=args.quiet) as progress:
         summary = generate(
             args.out,
-            args.preset,
+            preset,
             scenes=args.scenes,
             seed=args.seed,
             size=size,
@@ -86,3 +96,17 @@ def run(args: argparse.Namespace) -> int:
         highlight=False,
     )
     return 0
+
+
+def _object_range(text: str) -> tuple[int, int]:
+    """``"3"`` → (3, 3), ``"2-4"`` → (2, 4); at least one object."""
+    from semgrasp.errors import SemgraspError
+
+    low, _, high = text.partition("-")
+    try:
+        bounds = (int(low), int(high or low))
+    except ValueError:
+        raise SemgraspError(f"--objects: {text!r} is not N or MIN-MAX") from None
+    if not 1 <= bounds[0] <= bounds[1]:
+        raise SemgraspError(f"--objects: {text!r} needs 1 ≤ MIN ≤ MAX")
+    return bounds

@@ -1,19 +1,22 @@
-"""semgrasp train grasp: train GR-ConvNet / GG-CNN on clutter or Cornell data with the engine."""
+"""semgrasp train grasp: train GR-ConvNet / GG-CNN / REM on clutter or Cornell data."""
 
 from __future__ import annotations
 
 import argparse
-import datetime as dt
-import os
 from pathlib import Path
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--data", help="clutter folder (semgrasp synth) or Cornell folder")
     parser.add_argument("--format", choices=("clutter", "cornell"), help="default: the recipe's")
-    parser.add_argument("--split-file", help="Cornell: a split JSON from semgrasp split")
-    parser.add_argument("--fold", type=int, help="Cornell: the fold of --split-file to train")
-    parser.add_argument("--model", help="grconvnet (default), ggcnn, ggcnn2")
+    parser.add_argument(
+        "--split-file",
+        help="a split JSON from semgrasp split (Cornell: needed; clutter: instead of the lists)",
+    )
+    parser.add_argument("--fold", type=int, help="the fold of --split-file to train")
+    parser.add_argument(
+        "--model", help="grconvnet (default), ggcnn, ggcnn2, rem, rem_multitask (recipe rem-quick)"
+    )
     parser.add_argument("--mask-mode", choices=("none", "blank", "channel"), help="see docs")
     parser.add_argument("--recipe", default="quick", help="shipped recipe (quick, cornell) or YAML")
     parser.add_argument("--name", help="run name: runs/<name>/ (default: model and UTC time)")
@@ -32,18 +35,11 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from semgrasp.commands.arguments import run_directory, training_config
     from semgrasp.engine import Engine
-    from semgrasp.errors import SemgraspError
     from semgrasp.grasp_task import GraspTask, grasp_config
 
-    if args.resume:
-        if not args.name:
-            raise SemgraspError("--resume needs the --name of the run to continue")
-        config = grasp_config(
-            saved=Path(args.runs_dir) / args.name / "config.yaml", overrides=args.overrides
-        )
-    else:
-        config = grasp_config(args.recipe, args.overrides)
+    config = training_config(args, grasp_config)
     data = config["data"]
     # Flags are set directly (not as override strings), so no path is ever parsed as YAML.
     for key, value in (
@@ -60,19 +56,16 @@ def run(args: argparse.Namespace) -> int:
         data["inputs"] = "rgbd-mask"
     if args.legacy_gt_crop:
         data["legacy_gt_crop"] = True
-    if args.model:
-        config["model"]["name"] = args.model
+    if args.model and args.model != config["model"]["name"]:
+        # the recipe's builder options belong to its own model (channel_size is GR-ConvNet's):
+        # keep only those the overrides set
+        recipe = grasp_config(args.recipe, [])["model"]["options"]
+        options = config["model"]["options"]
+        kept = {k: v for k, v in options.items() if k not in recipe or recipe[k] != v}
+        config["model"] = {"name": args.model, "options": kept}
     if args.device:
         config["train"]["device"] = args.device
-    if not (args.name or config.get("name")) and int(os.environ.get("WORLD_SIZE", "1")) > 1:
-        raise SemgraspError("under torchrun, give the run a --name (every process must agree)")
-    name = (
-        args.name
-        or config.get("name")
-        or f"{config['model']['name']}-{dt.datetime.now(dt.timezone.utc):%Y%m%d-%H%M%S}"
-    )
-    config["name"] = name
-    run_dir = Path(args.runs_dir) / name
+    run_dir = run_directory(args, config)
     Engine(config, GraspTask(config), run_dir).fit(resume=args.resume)
     if data["legacy_gt_crop"]:
         print("note: validation used the legacy crop centred on the labels (--legacy-gt-crop)")

@@ -3,8 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import datetime as dt
-import os
 from pathlib import Path
 
 
@@ -28,17 +26,11 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from semgrasp.commands.arguments import run_directory, training_config
     from semgrasp.engine import Engine
-    from semgrasp.errors import SemgraspError
     from semgrasp.segmentation_task import SegmentationTask, segmentation_config
 
-    if args.resume:
-        if not args.name:
-            raise SemgraspError("--resume needs the --name of the run to continue")
-        saved = Path(args.runs_dir) / args.name / "config.yaml"
-        config = segmentation_config(saved=saved, overrides=args.overrides)
-    else:
-        config = segmentation_config(args.recipe, args.overrides)
+    config = training_config(args, segmentation_config)
     # Flags are set directly (not as override strings), so no path is ever parsed as YAML.
     if args.data:
         config["data"]["root"] = str(Path(args.data))
@@ -50,16 +42,8 @@ def run(args: argparse.Namespace) -> int:
         config["train"]["device"] = args.device
     if args.max_pixels:
         config["data"]["max_pixels"] = args.max_pixels
-    if not (args.name or config.get("name")) and int(os.environ.get("WORLD_SIZE", "1")) > 1:
-        raise SemgraspError("under torchrun, give the run a --name (every process must agree)")
-    name = (
-        args.name
-        or config.get("name")
-        or (f"{config['model']['name']}-{dt.datetime.now(dt.timezone.utc):%Y%m%d-%H%M%S}")
-    )
-    config["name"] = name
+    run_dir = run_directory(args, config)
     task = SegmentationTask(config)
-    run_dir = Path(args.runs_dir) / name
     Engine(config, task, run_dir).fit(resume=args.resume)
     print(f"run: {run_dir}  (checkpoints/last.pt, checkpoints/best.pt, metrics.jsonl)")
     return 0

@@ -1,0 +1,84 @@
+import numpy as np
+import pytest
+
+from semgrasp.eval.detection_metric import DetectionMetric, box_iou, match_counts
+
+CLASSES = ["_background_", "cup", "pen"]
+GT = [
+    (np.array([[10.0, 10.0, 20.0, 30.0], [50.0, 40.0, 15.0, 15.0]]), np.array([1, 2])),
+    (np.array([[5.0, 60.0, 40.0, 10.0]]), np.array([2])),
+    (np.array([[30.0, 30.0, 8.0, 8.0], [70.0, 5.0, 20.0, 20.0], [0.0, 0.0, 12.0, 9.0]]),
+     np.array([1, 1, 2])),
+]  # fmt: skip
+
+
+def _metric(**options):
+    return DetectionMetric(len(GT), CLASSES, **options)
+
+
+def test_ground_truth_against_itself_scores_ap_one():
+    metric = _metric()
+    for k, (boxes, labels) in enumerate(GT):
+        metric.update(k, boxes, np.ones(len(labels)), labels, boxes, labels)
+    result = metric.compute()
+    assert result["map"] == pytest.approx(1.0)
+    assert result["map50"] == pytest.approx(1.0)
+    assert result["ap50_per_class"] == {"cup": pytest.approx(1.0), "pen": pytest.approx(1.0)}
+    assert result["precision"] == result["recall"] == result["recognition_accuracy"] == 1.0
+    assert result["misdetections"] == result["omissions"] == 0
+    assert result["objects"] == 6 and result["images"] == 3
+
+
+def test_wrong_class_false_box_and_omission_are_told_apart():
+    boxes, labels = GT[0]
+    detections = np.array([[10.0, 10.0, 20.0, 30.0], [50.0, 40.0, 15.0, 15.0], [0, 0, 5, 5]])
+    counts = match_counts(
+        detections, np.array([0.9, 0.8, 0.7]), np.array([1, 1, 2]), boxes, labels,
+        score_threshold=0.5,
+    )  # fmt: skip
+    # the second box sits on the pen but says cup; the third covers nothing
+    assert counts == {"tp": 1, "wrong_class": 1, "false_box": 1, "omissions": 1}
+    below = match_counts(
+        detections, np.array([0.9, 0.4, 0.4]), np.array([1, 1, 2]), boxes, labels,
+        score_threshold=0.5,
+    )  # fmt: skip
+    assert below == {"tp": 1, "wrong_class": 0, "false_box": 0, "omissions": 1}
+
+
+def test_a_shifted_box_loses_strict_ious_and_box_iou_is_exact():
+    assert box_iou(np.array([[0, 0, 10, 10]]), np.array([[5, 0, 10, 10]]))[0, 0] == (
+        pytest.approx(50 / 150)
+    )
+    metric = _metric()
+    for k, (boxes, labels) in enumerate(GT):
+        shifted = boxes.copy()
+        if k == 0:  # every box of the first image moved by 0.3 of its width: IoU 0.54
+            shifted[:, 0] += 0.3 * boxes[:, 2]
+        metric.update(k, shifted, np.ones(len(labels)), labels, boxes, labels)
+    result = metric.compute()
+    assert result["map50"] == pytest.approx(1.0)
+    assert result["map"] < 1.0
+
+
+def test_states_of_disjoint_shards_add_up_to_the_whole():
+    whole, first, second = _metric(), _metric(), _metric()
+    rng = np.random.default_rng(0)
+    for k, (boxes, labels) in enumerate(GT):
+        noisy = boxes + rng.normal(0, 1.0, boxes.shape)
+        scores = rng.uniform(0.3, 1.0, len(labels))
+        whole.update(k, noisy, scores, labels, boxes, labels)
+        (first if k % 2 else second).update(k, noisy, scores, labels, boxes, labels)
+    merged = _metric()
+    merged.load_state_dict(
+        {key: first.state_dict()[key] + second.state_dict()[key] for key in first.state_dict()}
+    )
+    assert merged.compute() == whole.compute()
+
+
+def test_no_detections_scores_zero_and_bad_class_ids_are_refused():
+    metric = _metric()
+    metric.update(0, np.zeros((0, 4)), np.zeros(0), np.zeros(0, int), *GT[0])
+    result = metric.compute()
+    assert result["map"] == 0.0 and result["omissions"] == 2 and result["recall"] == 0.0
+    with pytest.raises(ValueError, match="class ids"):
+        metric.update(1, *GT[1][:1], np.ones(1), np.array([0]), *GT[1])

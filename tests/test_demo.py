@@ -1,0 +1,64 @@
+import json
+
+import pytest
+
+from semgrasp.cli import main
+from semgrasp.demo import MARKER, PROFILES, demo_steps, prepare_out
+from semgrasp.errors import SemgraspError
+
+
+def test_steps_cover_every_stage_the_demo_promises(tmp_path):
+    steps = demo_steps(tmp_path, PROFILES["default"])
+    commands = [" ".join(step.argv[:2]) for step in steps]
+    for expected in (
+        "synth",
+        "convert --from",
+        "train seg",
+        "train grasp",
+        "eval seg",
+        "bench model",
+        "eval grasp",
+        "eval task-grasp",
+        "sim viewpoint",
+        "sim grasp",
+    ):
+        assert any(c.startswith(expected) for c in commands), expected
+    assert steps[-1].argv[0] == "report"
+    # every record and model stays under the demo's folder
+    for step in steps:
+        for arg in step.argv:
+            if arg.startswith("/"):
+                assert arg.startswith(str(tmp_path)), (step.title, arg)
+
+
+def test_out_folder_is_replaced_only_when_it_is_a_demo(tmp_path):
+    prepare_out(tmp_path / "new", overwrite=False)  # absent: fine
+    other = tmp_path / "other"
+    other.mkdir()
+    (other / "keep.txt").write_text("mine")
+    with pytest.raises(SemgraspError, match="not empty"):
+        prepare_out(other, overwrite=False)
+    with pytest.raises(SemgraspError, match="not removing"):
+        prepare_out(other, overwrite=True)
+    assert (other / "keep.txt").read_text() == "mine"
+    demo = tmp_path / "demo"
+    demo.mkdir()
+    (demo / MARKER).write_text("{}")
+    prepare_out(demo, overwrite=True)
+    assert not demo.exists()
+
+
+@pytest.mark.slow
+@pytest.mark.sim
+def test_tiny_demo_runs_end_to_end(tmp_path, capsys):
+    out = tmp_path / "demo"
+    assert main(["demo", "--profile", "tiny", "--out", str(out)]) == 0
+    assert f"report: {out / 'report'}" in capsys.readouterr().out
+    record = json.loads((out / MARKER).read_text())
+    assert record["kind"] == "demo" and len(record["stage_seconds"]) == len(
+        demo_steps(out, PROFILES["tiny"])
+    )
+    runs = out / "runs"
+    for name in ("eval-grasp-image.json", "eval-task-grasp.json", "sim-viewpoint.json"):
+        assert json.loads((runs / name).read_text())["kind"]
+    assert any((out / "report").iterdir())

@@ -1,0 +1,41 @@
+"""semgrasp train det: train the SSDlite box detector on clutter data with the engine."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+
+def configure(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--data", help="clutter folder (semgrasp synth)")
+    parser.add_argument("--recipe", default="quick", help="shipped recipe (quick) or a YAML file")
+    parser.add_argument("--name", help="run name: runs/<name>/ (default: model and UTC time)")
+    parser.add_argument("--runs-dir", default="runs", help="folder holding the runs")
+    parser.add_argument("--resume", action="store_true", help="continue runs/<name>/ from last.pt")
+    parser.add_argument("--device", help="auto (default), cpu, cuda, cuda:1 …")
+    parser.add_argument("--max-pixels", type=int, help="refuse images larger than this")
+    parser.add_argument(
+        "overrides",
+        nargs="*",
+        metavar="KEY=VALUE",
+        help="config overrides, e.g. 'train.phases=[{epochs: 5, batch_size: 8}]'",
+    )
+
+
+def run(args: argparse.Namespace) -> int:
+    from semgrasp.commands.arguments import run_directory, training_config
+    from semgrasp.detection_task import DetectionTask, detection_config
+    from semgrasp.engine import Engine
+
+    config = training_config(args, detection_config)
+    # Flags are set directly (not as override strings), so no path is ever parsed as YAML.
+    if args.data:
+        config["data"]["root"] = str(Path(args.data))
+    if args.max_pixels is not None:
+        config["data"]["max_pixels"] = args.max_pixels
+    if args.device:
+        config["train"]["device"] = args.device
+    run_dir = run_directory(args, config)
+    Engine(config, DetectionTask(config), run_dir).fit(resume=args.resume)
+    print(f"run: {run_dir}  (checkpoints/last.pt, checkpoints/best.pt, metrics.jsonl)")
+    return 0
