@@ -186,7 +186,12 @@ def _mask_grcnn(options: dict[str, Any]) -> Method:
     from semgrasp.task_grasp_pipeline import TaskGraspPipeline
 
     return PipelineMethod(
-        TaskGraspPipeline.from_checkpoints(options["segmenter"], options["grasp_net"], "blank")
+        TaskGraspPipeline.from_checkpoints(
+            options["segmenter"],
+            options["grasp_net"],
+            "blank",
+            mask_dilation=int(options.get("mask_dilation", 0)),
+        )
     )
 
 

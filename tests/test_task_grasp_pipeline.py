@@ -102,3 +102,28 @@ def test_task_scoring_counts_only_grasps_on_the_target_class():
     assert results["guided"]["n"] == 2
     assert results["wrong object"]["correct"] == 0
     assert results["guided"]["correct"] >= 1
+
+
+def test_mask_dilation_grows_only_the_predicted_mask():
+    scene = make_scene(7, objects=2)
+    target = scene.semantic == 1
+    grown = TaskGraspPipeline(
+        segmenter_for(scene), net(), "blank", class_names=CLASSES, mask_dilation=2
+    )
+    result = grown.predict(scene.image, scene.depth, "bar")
+    assert result.mask[target].all() and result.mask.sum() > target.sum()
+    assert not result.mask[2:-2, 2:-2][~_grown(target, 3)[2:-2, 2:-2]].any()  # by ≤ 2 px
+    given = grown.predict(scene.image, scene.depth, "bar", mask=target)  # the oracle's mask
+    assert given.mask.sum() == target.sum()
+    with pytest.raises(SemgraspError, match="mask_dilation"):
+        TaskGraspPipeline(None, net(), "blank", mask_dilation=-1)
+
+
+def _grown(mask, radius):
+    import numpy as np
+
+    out = mask.copy()
+    for dy in range(-radius, radius + 1):
+        for dx in range(-radius, radius + 1):
+            out |= np.roll(np.roll(mask, dy, 0), dx, 1)
+    return out

@@ -24,13 +24,15 @@ MARKER = "demo.json"  # the record a finished or started demo leaves in its fold
 @dataclass(frozen=True)
 class DemoProfile:
     """Sizes of a demo run. Pixel sizes are the networks' input sides; epochs are passes over
-    the training images; trials are simulated episodes."""
+    the training images (`fold_epochs` for the k-fold networks, which see fewer images per
+    epoch); trials are simulated episodes."""
 
     scenes: int
     seg_size: int
     seg_epochs: int
     grasp_size: int
     grasp_epochs: int
+    fold_epochs: int
     folds: int
     viewpoint_trials: int
     grasp_trials: int
@@ -44,10 +46,11 @@ PROFILES: dict[str, DemoProfile] = {
     "default": DemoProfile(
         scenes=60,
         seg_size=96,
-        seg_epochs=16,
+        seg_epochs=30,
         grasp_size=96,
-        grasp_epochs=30,
-        folds=3,
+        grasp_epochs=75,  # ≈ 900 steps: GR-ConvNet's quality head leaves 0 after ≈ 450
+        fold_epochs=110,  # ≈ 900 steps on a fold's 60 images
+        folds=2,
         viewpoint_trials=6,
         grasp_trials=10,
         sim_size="160x120",
@@ -60,6 +63,7 @@ PROFILES: dict[str, DemoProfile] = {
         seg_epochs=1,
         grasp_size=32,
         grasp_epochs=1,
+        fold_epochs=1,
         folds=2,
         viewpoint_trials=1,
         grasp_trials=1,
@@ -89,6 +93,9 @@ def demo_steps(out: Path, profile: DemoProfile, seed: int = 0) -> list[DemoStep]
     seg_overrides = [f"data.size={profile.seg_size}", seg_epochs]  # KEY=VALUE go last
     grasp_epochs = (
         f"train.phases=[{{epochs: {profile.grasp_epochs}, batch_size: {profile.batch_size}}}]"
+    )
+    fold_epochs = (
+        f"train.phases=[{{epochs: {profile.fold_epochs}, batch_size: {profile.batch_size}}}]"
     )
     improved = runs / "improved_deeplabv3plus" / "checkpoints" / "best.pt"
     baseline = runs / "deeplabv3plus" / "checkpoints" / "best.pt"
@@ -172,7 +179,7 @@ def demo_steps(out: Path, profile: DemoProfile, seed: int = 0) -> list[DemoStep]
                     f"train GR-ConvNet on {split}-wise fold {fold}",
                     ["train", "grasp", "--data", str(demo), "--recipe", "quick", "--name", name]
                     + ["--split-file", str(split_file), "--fold", str(fold)]
-                    + ["--runs-dir", str(runs), f"data.size={profile.grasp_size}", grasp_epochs],
+                    + ["--runs-dir", str(runs), f"data.size={profile.grasp_size}", fold_epochs],
                 )
             )
         steps.append(

@@ -132,7 +132,7 @@ def grasp_sources(data: Mapping[str, Any]) -> tuple[Sequence[Any], Sequence[Any]
         return train, (val if data.get("val_split") else None)
     if not data.get("split_file"):
         raise SemgraspError(
-            "data.split_file: Cornell training needs a split file (semgrasp split … -o FILE)"
+            "data.split_file: Cornell training needs a split file (semgrasp split … --out FILE)"
         )
     from semgrasp.datasets.splits import read_split
 

@@ -140,7 +140,9 @@ class TaskGraspPipeline:
     ``mask_mode="none"`` and when every call passes ``mask=``. `grasp_net`: a `GraspNet`.
     `restrict_to_mask`: decode peaks only on the pixels kept (the target's mask, or the box),
     so the grasp lies on the target. `min_mask_pixels`: fewer segmented pixels than that count
-    as "target absent".
+    as "target absent". `mask_dilation`: grow a *predicted* mask by this many pixels (a disc)
+    before it is used, so a mask that stops short of the object's edge does not cut it; 0 (the
+    paper's structure) uses the mask as segmented; given masks (``mask=``) are never grown.
     """
 
     def __init__(
@@ -153,6 +155,7 @@ class TaskGraspPipeline:
         restrict_to_mask: bool = True,
         min_mask_pixels: int = 10,
         box_margin: float = 0.1,
+        mask_dilation: int = 0,
     ) -> None:
         from semgrasp.datasets.grasp_dataset import MASK_MODES
 
@@ -172,6 +175,9 @@ class TaskGraspPipeline:
         self.restrict_to_mask = restrict_to_mask
         self.min_mask_pixels = int(min_mask_pixels)
         self.box_margin = float(box_margin)
+        if int(mask_dilation) < 0:
+            raise SemgraspError(f"mask_dilation must be ≥ 0 pixels, got {mask_dilation}")
+        self.mask_dilation = int(mask_dilation)
 
     @classmethod
     def from_checkpoints(
@@ -244,6 +250,9 @@ class TaskGraspPipeline:
             keep = self.target_mask(labels, target)
             if background is None:
                 background = labels == 0
+            if self.mask_dilation and keep.any():
+                keep = _dilate(keep, self.mask_dilation)
+                background = background & ~keep
         segmented = _clock(device)
         times["segmentation"] = segmented - start
         if keep is not None and keep.sum() < self.min_mask_pixels:
@@ -367,6 +376,14 @@ class TaskGraspPipeline:
             qualities=scores,
             maps={"matrix": matrix},
         )
+
+
+def _dilate(mask: np.ndarray, radius: int) -> np.ndarray:
+    """`mask` grown by a disc of `radius` pixels."""
+    import cv2
+
+    kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * radius + 1, 2 * radius + 1))
+    return cv2.dilate(mask.astype(np.uint8), kernel).astype(bool)
 
 
 def _box_mask(

@@ -156,6 +156,8 @@ def test_train_eval_and_task_grasp_commands_on_a_clutter_folder(tmp_path, capsys
                 str(grasp),
                 "--channel-grasp",
                 str(channel),
+                "--mask-dilation",
+                "1",
                 "--out",
                 str(task),
             ]
@@ -165,6 +167,7 @@ def test_train_eval_and_task_grasp_commands_on_a_clutter_folder(tmp_path, capsys
     record = json.loads(task.read_text())
     assert record["legacy_gt_crop"] is False  # the pipeline never crops about the labels
     assert record["trained_with_legacy_gt_crop"] == ["channel"]
+    assert record["mask_dilation_px"] == 1
     methods = record["methods"]
     assert set(methods) == {
         "GR-ConvNet alone",

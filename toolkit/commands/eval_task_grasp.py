@@ -41,6 +41,13 @@ def configure(parser: argparse.ArgumentParser) -> None:
         default=0.5,
         help="detector confidence for --by-objects recognition accuracy (default 0.5)",
     )
+    parser.add_argument(
+        "--mask-dilation",
+        type=int,
+        default=0,
+        metavar="PX",
+        help="grow the predicted masks by PX pixels (default 0: as segmented)",
+    )
     parser.add_argument("--device", default="cpu", help="cpu (default), cuda …")
     parser.add_argument("--out", help="JSON record (default: beside --grasp)")
     parser.add_argument("--table", help="Markdown table (default: beside the record)")
@@ -89,7 +96,9 @@ def run(args: argparse.Namespace) -> int:
     for mode, (net, mask_mode) in pipelines.items():
         oracle = TaskGraspPipeline(None, net, mask_mode)
         if segmenter is not None:
-            guided = TaskGraspPipeline(segmenter, net, mask_mode, class_names=classes)
+            guided = TaskGraspPipeline(
+                segmenter, net, mask_mode, class_names=classes, mask_dilation=args.mask_dilation
+            )
             methods[f"mask-guided ({mode}, predicted mask)"] = lambda s, t, m, b, p=guided: (
                 p.predict(s.image, s.depth, t)
             )
@@ -183,6 +192,7 @@ def run(args: argparse.Namespace) -> int:
         if args.det
         else None,
         by_objects=table4,
+        mask_dilation_px=args.mask_dilation,
         legacy_gt_crop=False,  # queries are never cropped about the labels here
         trained_with_legacy_gt_crop=sorted(
             name

@@ -22,6 +22,13 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--grasp-net", default=None, help="grasp network checkpoint (methods)")
     parser.add_argument("--detector", default=None, help="detector checkpoint (ssd-grcnn, yolo-gg)")
     parser.add_argument(
+        "--mask-dilation",
+        type=int,
+        default=0,
+        metavar="PX",
+        help="mask-grcnn: grow the predicted mask by PX pixels (default 0: as segmented)",
+    )
+    parser.add_argument(
         "--figure", type=int, default=6, metavar="N", help="trials drawn in the figure (default 6)"
     )
     add_run_options(parser, trials=100, out="runs/sim/grasp.json")
@@ -52,7 +59,12 @@ def run(args: argparse.Namespace) -> int:
     if args.objects < 1:
         raise SemgraspError("--objects: at least 1")
     settings = GraspSettings(preset=args.preset, objects=args.objects, size=size)
-    options = {"segmenter": args.segmenter, "grasp_net": args.grasp_net, "detector": args.detector}
+    options = {
+        "segmenter": args.segmenter,
+        "grasp_net": args.grasp_net,
+        "detector": args.detector,
+        "mask_dilation": args.mask_dilation,
+    }
     with progress_bar(f"sim grasp {args.method}", quiet=args.quiet) as progress:
         record, figure = run_grasp_trials(
             args.method,
