@@ -86,17 +86,13 @@ def demo_steps(out: Path, profile: DemoProfile, seed: int = 0) -> list[DemoStep]
 
     data, runs = out / "data", out / "runs"
     demo, labelme = data / "demo", data / "labelme"
-    seg_epochs = (
-        f"train.phases=[{{epochs: {profile.seg_epochs}, batch_size: {profile.batch_size}}}]"
-    )
+
+    def phases(epochs: int) -> str:
+        return f"train.phases=[{{epochs: {epochs}, batch_size: {profile.batch_size}}}]"
+
     seg_common = ["--data", str(demo), "--recipe", "quick", "--runs-dir", str(runs)]
-    seg_overrides = [f"data.size={profile.seg_size}", seg_epochs]  # KEY=VALUE go last
-    grasp_epochs = (
-        f"train.phases=[{{epochs: {profile.grasp_epochs}, batch_size: {profile.batch_size}}}]"
-    )
-    fold_epochs = (
-        f"train.phases=[{{epochs: {profile.fold_epochs}, batch_size: {profile.batch_size}}}]"
-    )
+    seg_overrides = [f"data.size={profile.seg_size}", phases(profile.seg_epochs)]  # KEY=VALUE last
+    grasp_epochs, fold_epochs = phases(profile.grasp_epochs), phases(profile.fold_epochs)
     improved = runs / "improved_deeplabv3plus" / "checkpoints" / "best.pt"
     baseline = runs / "deeplabv3plus" / "checkpoints" / "best.pt"
     grasp = runs / "grconvnet" / "checkpoints" / "last.pt"

@@ -179,18 +179,9 @@ class DetectionTask:
         self.config = config
         data = config["data"]
         if train_source is None:
-            from semgrasp.datasets.grasp_dataset import ClutterSource
+            from semgrasp.grasp_task import grasp_sources  # the same clutter folders and lists
 
-            if not data.get("root"):
-                raise SemgraspError("data.root: name the clutter data folder (--data)")
-            train_source = ClutterSource(
-                data["root"], data["train_split"], max_pixels=data["max_pixels"]
-            )
-            val_source = (
-                ClutterSource(data["root"], data["val_split"], max_pixels=data["max_pixels"])
-                if data.get("val_split")
-                else None
-            )
+            train_source, val_source = grasp_sources({**data, "format": "clutter"})
             class_names = train_source.class_names()
         if class_names is None:
             raise SemgraspError("class_names: needed with in-memory sources")
