@@ -28,7 +28,8 @@ camera). With ``mask_mode="channel"`` the mask is an extra input channel instead
 **Items**: with ``mask_mode="none"`` one per image, targets all its grasps; with ``blank`` or
 ``channel`` one per instance that has grasps, targets that instance's grasps, masked by its
 ground-truth mask. Targets are `semgrasp.grasp_maps.grasp_maps` at the network size with the
-one width normalisation ``DEFAULT_WIDTH_SCALE``.
+view's width normalisation `ViewSettings.width_scale` (network pixels per unit of the width
+map), stored in the checkpoint and used again to decode.
 """
 
 from __future__ import annotations
@@ -45,6 +46,7 @@ import numpy as np
 from semgrasp.datasets.sample import Sample, as_grasps
 from semgrasp.errors import DataError, SemgraspError
 from semgrasp.geometry import rotation_matrix, scale_matrix, translation_matrix
+from semgrasp.grasp_maps import DEFAULT_WIDTH_SCALE
 
 INPUT_CHANNELS = {"depth": 1, "rgb": 3, "rgbd": 4, "rgbd-mask": 5}
 MASK_MODES = ("none", "blank", "channel")
@@ -336,6 +338,7 @@ class ViewSettings:
     rotation_deg: float = 0.0
     zoom: tuple[float, float] = (1.0, 1.0)
     translate: float = 0.0
+    width_scale: float = DEFAULT_WIDTH_SCALE
 
     def matrix(
         self,
@@ -433,7 +436,7 @@ class GraspDataset:
         """The item of `index` from its `item_sample` parts (no file reading)."""
         import torch
 
-        from semgrasp.grasp_maps import DEFAULT_WIDTH_SCALE, grasp_maps
+        from semgrasp.grasp_maps import grasp_maps
 
         if len(grasps) > MAX_GRASPS:
             raise DataError(sample.source, "grasps", f"more than {MAX_GRASPS} grasps in one item")
@@ -451,7 +454,7 @@ class GraspDataset:
         )
         if self.anchor_grid is None:
             maps = grasp_maps(
-                moved.grasps, (self.view.size, self.view.size), width_scale=DEFAULT_WIDTH_SCALE
+                moved.grasps, (self.view.size, self.view.size), width_scale=self.view.width_scale
             )
             targets = {"maps": torch.from_numpy(np.stack([maps[n] for n in GRASP_MAP_NAMES]))}
         else:

@@ -289,12 +289,25 @@ def scene_objects(
     return [catalogue.sample(int(c), rng) for c in classes]
 
 
+# Scene layouts by name: (the `initial_poses` layout, its options). ``stacked`` is the dense
+# drop over a disc a third as wide, so objects land on one another.
+LAYOUTS: dict[str, tuple[str, dict[str, float]]] = {
+    "dense": ("dense", {}),
+    "stacked": ("dense", {"spawn_radius": 0.017}),
+    "discrete": ("discrete", {}),
+}
+
+
 def settled_scene(
     objects: list[SampledObject], layout: str, rng: np.random.Generator, **layout_options
 ) -> tuple[list[SampledObject], np.ndarray]:
-    """Drop `objects` in `layout` (`clutter_scene.initial_poses`), let them settle, and
-    keep those that stay on the table: (objects, T_world_object poses (N, 4, 4))."""
-    poses, placed = initial_poses(objects, layout, rng, **layout_options)
+    """Drop `objects` in `layout` (a name of `LAYOUTS`), let them settle, and keep those that
+    stay on the table: (objects, T_world_object poses (N, 4, 4)). `layout_options` override
+    the layout's `initial_poses` options."""
+    if layout not in LAYOUTS:
+        raise ValueError(f"layout must be one of {', '.join(LAYOUTS)}, not {layout!r}")
+    base, options = LAYOUTS[layout]
+    poses, placed = initial_poses(objects, base, rng, **{**options, **layout_options})
     objects = [o for o, p in zip(objects, placed, strict=True) if p]
     settled = settle(objects, poses[placed])
     keep = settled.on_table

@@ -14,8 +14,13 @@ One trial (`grasp_trial`), after the main paper's section IV-E and Fig. 15:
 4. Pixel to 3-D (`plan_grasp`): the depth at the grasp centre (median of the valid depths in
    a 5×5 window), the intrinsics, and equation 15: p_tool = T_tool^cam · p_cam with the
    *estimated* hand-eye transform, then p_world = T_world_tool · p_tool with the tool pose the
-   robot reads. The closing direction goes the same way; the opening is the predicted width
-   in metres at that depth. The tool goes `grasp_depth` below the seen surface (at most half
+   robot reads. The closing direction goes the same way; the predicted width becomes metres
+   at that depth, and the gripper opens before descending by `GraspSettings.opening`:
+   ``predicted`` (exactly that width), ``margin`` (that width + `opening_margin`, the default:
+   real grippers open wider than the object before they descend, and the labels already
+   carry 1 cm of clearance per side, so a few pixels of under-estimate would otherwise be a
+   collision) or ``full`` (the gripper's whole stroke). The same for every method, the oracle
+   included. The tool goes `grasp_depth` below the seen surface (at most half
    way down to the table, fingertips at least `table_margin` above it).
 5. Execution with the robot interface: open to the opening, move over the grasp at the
    start height, turn to the grasp yaw, descend to `approach_height` above the grasp, approach,
@@ -47,12 +52,10 @@ from semgrasp.sim.grasp_methods import METHODS, Method, build_method
 from semgrasp.sim.gripper import DEFAULT_GRIPPER, ParallelGripperSpec
 from semgrasp.sim.robot import Observation, home_pose, tool_pose
 
+OPENINGS = ("predicted", "margin", "full")
 FAILURES = ("no_grasp", "unreachable", "wrong_object", "collision", "slipped", "missed")
-PRESETS = {
-    "dense": ("dense", {}),
-    "stacked": ("dense", {"spawn_radius": 0.017}),
-    "discrete": ("discrete", {"area_half_size": 0.14}),
-}
+# the scene layouts of `clutter_scene.LAYOUTS`; discrete objects kept within the camera's view
+PRESETS = {"dense": {}, "stacked": {}, "discrete": {"area_half_size": 0.14}}
 
 
 @dataclass(frozen=True)
@@ -61,7 +64,9 @@ class GraspSettings:
 
     preset: str = "dense"
     objects: int = 10
-    size: tuple[int, int] = (320, 240)
+    size: tuple[int, int] = (160, 120)  # clutter-v1's image size, so the zoo sees its own view
+    opening: str = "margin"
+    opening_margin: float = 0.02
     fovy_deg: float = 50.0
     camera_height: float = 0.45
     camera_jitter: float = 0.02
@@ -126,7 +131,14 @@ def plan_grasp(
     half = np.array(TABLE_HALF_SIZE)
     if np.any(np.abs(surface[:2]) > half) or surface[2] < -0.005:
         return None
-    opening = min(opening_px * z / float(K[0, 0]), spec.max_opening)
+    opening = opening_px * z / float(K[0, 0])
+    if settings.opening == "margin":
+        opening += settings.opening_margin
+    elif settings.opening == "full":
+        opening = spec.max_opening
+    elif settings.opening != "predicted":
+        raise ValueError(f"opening must be one of {', '.join(OPENINGS)}, not {settings.opening!r}")
+    opening = min(opening, spec.max_opening)
     height_above = max(float(surface[2]), 0.0)
     tcp_z = surface[2] - min(settings.grasp_depth, height_above / 2)
     tcp_z = max(tcp_z, spec.tip_depth + settings.table_margin)
@@ -214,9 +226,11 @@ def grasp_trial(
 
     start = time.perf_counter()
     rng = np.random.default_rng([seed, index])
-    layout, options = PRESETS[settings.preset]
     objects, poses = settled_scene(
-        scene_objects(catalogue, settings.objects, rng), layout, rng, **options
+        scene_objects(catalogue, settings.objects, rng),
+        settings.preset,
+        rng,
+        **PRESETS[settings.preset],
     )
     jitter = rng.uniform(-settings.camera_jitter, settings.camera_jitter, 2)
     home = home_pose(jitter, settings.camera_height, robot.hand_eye, rng.uniform(-math.pi, math.pi))

@@ -26,6 +26,7 @@ import json
 import math
 import shutil
 import time
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
@@ -45,7 +46,8 @@ from semgrasp.sim.camera_geometry import look_at, top_down
 class Preset:
     """How a preset's scenes look. Lengths in metres, angles in degrees.
 
-    `layout`: ``dense``, ``discrete`` or ``mixed`` (even scenes dense, odd discrete);
+    `layout`: a name of `clutter_scene.LAYOUTS` (``dense``, ``stacked``, ``discrete``), several
+    joined by commas (scene `i` takes the ``i % n``-th), or ``mixed`` (``dense,discrete``);
     `objects`: inclusive range of objects dropped; `oblique_views`: views besides the
     top-down one; `camera_height`: top-down height range; `oblique_elevation` and
     `oblique_distance`: ranges for the oblique cameras, aimed near the table centre.
@@ -73,9 +75,8 @@ PRESETS = {
 
 
 def scene_layout(preset: Preset, scene: int) -> str:
-    if preset.layout == "mixed":
-        return "dense" if scene % 2 == 0 else "discrete"
-    return preset.layout
+    cycle = ("dense,discrete" if preset.layout == "mixed" else preset.layout).split(",")
+    return cycle[scene % len(cycle)]
 
 
 def camera_poses(preset: Preset, rng: np.random.Generator) -> list[tuple[str, np.ndarray]]:
@@ -281,7 +282,7 @@ def generate(
     out: str | Path,
     preset: str | Preset = "demo",
     *,
-    scenes: int = 10,
+    scenes: int | Sequence[int] = 10,
     seed: int = 0,
     size: tuple[int, int] | None = None,
     workers: int = 1,
@@ -290,9 +291,16 @@ def generate(
     overwrite: bool = False,
     preview: int = 0,
     validate_grasps: bool = False,
+    image_sets: Callable[[list[str]], dict[str, list[str]]] | None = None,
+    record: Mapping[str, Any] | None = None,
     progress=None,
 ) -> SynthSummary:
     """Generate `scenes` scenes of `preset` into `out`; `size` is (width, height) in pixels.
+
+    `scenes` is a count (scenes 0 … n − 1) or the scene indices themselves: scene `i` is the
+    same bytes whichever others are made with it. ``ImageSets/Segmentation`` gets train / val
+    by scene (`val_fraction`), or the lists `image_sets` makes of the stems; `record` is
+    added to ``synth.json``.
 
     With `validate_grasps`, every grasp label is executed in physics; successes are written as
     the instances' grasps, failures as the images' negative grasps, and the record counts
@@ -305,6 +313,7 @@ def generate(
     from semgrasp.datasets.formats import writer_class
 
     spec = PRESETS[preset] if isinstance(preset, str) else preset
+    indices = list(range(scenes)) if isinstance(scenes, int) else [int(i) for i in scenes]
     size = tuple(size or spec.size)
     out = Path(out)
     if out.exists() and any(out.iterdir()):
@@ -328,23 +337,25 @@ def generate(
         "preview": preview,
     }
     parts: list[tuple[str, dict[str, Any]]] = []
-    scene_parts = parallel_map(
-        _write_scene, list(range(scenes)), workers=workers, state=state, spawn=True
-    )
+    scene_parts = parallel_map(_write_scene, indices, workers=workers, state=state, spawn=True)
     for done, one_scene in enumerate(scene_parts, start=1):
         parts.extend(one_scene)
         if progress is not None:
-            progress(done, scenes)
+            progress(done, len(indices))
     for name, writer in writers.items():
         writer.finish([(stem, part[name]) for stem, part in parts])
-    train, val = _scene_split(parts, val_fraction, seed)
+    if image_sets is None:
+        train, val = _scene_split(parts, val_fraction, seed)
+        lists = {"train": train, "val": val}
+    else:
+        lists = image_sets([stem for stem, _ in parts])
     folder = out / "ImageSets" / "Segmentation"
-    for name, members in (("train", train), ("val", val)):
+    for name, members in lists.items():
         atomic_write_text(folder / f"{name}.txt", "".join(f"{stem}\n" for stem in members))
     summary = SynthSummary(
         out=str(out),
         preset=spec.name,
-        scenes=scenes,
+        scenes=len(indices),
         seed=seed,
         size=size,
         images=len(parts),
@@ -356,6 +367,6 @@ def generate(
         grasp_trials=sum(p["grasp_trials"] for _, p in parts),
         negative_grasps=sum(p["negative_grasps"] for _, p in parts),
     )
-    record = {"kind": "synth", **summary.to_json(), "preset_spec": asdict(spec)}
+    record = {"kind": "synth", **summary.to_json(), "preset_spec": asdict(spec), **(record or {})}
     atomic_write_text(out / "synth.json", json.dumps(record, indent=2) + "\n")
     return summary

@@ -10,8 +10,13 @@ Config layout (recipes in ``semgrasp/recipes/grasp-*.yaml``; every key may be se
             for Cornell; for clutter it replaces train_split / val_split),
             size, inputs, mask_mode, crop_size, depth_scale, legacy_gt_crop, rotation_deg,
             zoom, translate, max_pixels}
+           width_scale (network pixels of opening per unit of the width map: targets
+           ``opening / width_scale``, decoded ``× width_scale``; stored in the checkpoint)}
     loss:  auto | smooth_l1 | mse   (auto: smooth L1 for GR-ConvNet, MSE for GG-CNN, the
            anchor loss for REM)
+    quality_positive_weight: the weight of the quality map's positive pixels (grasp centres)
+           in its loss, the others 1: positives are a few per cent of the pixels, and at 1
+           a network can sit at the all-zero map for hundreds of steps (docs/zoo.md)
     train: see semgrasp.engine.TRAIN_DEFAULTS
 
 Targets and views: `semgrasp.datasets.grasp_dataset`. The loss is the sum over the four maps
@@ -62,8 +67,10 @@ GRASP_DEFAULTS: dict[str, Any] = {
         "zoom": [1.0, 1.0],
         "translate": 0.0,
         "max_pixels": None,
+        "width_scale": 150.0,
     },
     "loss": "auto",
+    "quality_positive_weight": 1.0,
     "train": {**TRAIN_DEFAULTS, "monitor": "accuracy"},
 }
 DEFAULT_LOSS = {"ggcnn": "mse", "ggcnn2": "mse"}  # GR-ConvNet and anything else: smooth_l1
@@ -113,6 +120,7 @@ def view_settings(data: Mapping[str, Any], *, train: bool):
         crop_size=None if data["crop_size"] is None else int(data["crop_size"]),
         depth_scale=float(data["depth_scale"]),
         legacy_gt_crop=bool(data["legacy_gt_crop"]),
+        width_scale=float(data["width_scale"]),
         **augment,
     )
 
@@ -151,11 +159,13 @@ def decode_outputs(
     *,
     top_k: int = 1,
     anchor_grid: Any | None = None,
+    width_scale: float | None = None,
 ) -> list[tuple[np.ndarray, np.ndarray]]:
     """Decode N×4×S×S network maps into, per item, ``(grasps (K, 5) in image pixels, scores)``
     through `semgrasp.grasp_maps.decode_grasps` and each item's image → network `matrices`.
     With an `anchor_grid`, `outputs` are an anchor detector's (N×2×A×channels×G×G, the final
-    head first), decoded by `semgrasp.grasp_anchors.decode_anchor_outputs`."""
+    head first), decoded by `semgrasp.grasp_anchors.decode_anchor_outputs`. `width_scale`:
+    the view's (`ViewSettings.width_scale`; default `DEFAULT_WIDTH_SCALE`)."""
     from semgrasp.datasets.grasp_dataset import grasps_to_image
     from semgrasp.grasp_maps import DEFAULT_WIDTH_SCALE, decode_grasps
 
@@ -167,7 +177,8 @@ def decode_outputs(
     else:
         maps = outputs.detach().float().cpu().numpy()
         decoded = [
-            decode_grasps(*item, width_scale=DEFAULT_WIDTH_SCALE, top_k=top_k) for item in maps
+            decode_grasps(*item, width_scale=width_scale or DEFAULT_WIDTH_SCALE, top_k=top_k)
+            for item in maps
         ]
     return [
         (grasps_to_image(grasps, matrix), scores)
@@ -339,14 +350,23 @@ class GraspTask:
             return final + INTERMEDIATE_WEIGHT * middle
         loss_fn = F.smooth_l1_loss if self.loss_name == "smooth_l1" else F.mse_loss
         outputs = outputs.float()
-        return sum(loss_fn(outputs[:, k], targets.maps[:, k]) for k in range(4))
+        quality = targets.maps[:, 0]
+        weight = 1.0 + (float(self.config["quality_positive_weight"]) - 1.0) * quality
+        quality_loss = (loss_fn(outputs[:, 0], quality, reduction="none") * weight).mean()
+        return quality_loss + sum(loss_fn(outputs[:, k], targets.maps[:, k]) for k in (1, 2, 3))
 
     def new_metric(self) -> GraspAccuracy:
         return GraspAccuracy(legacy_gt_crop=bool(self.config["data"]["legacy_gt_crop"]))
 
     def update_metric(self, metric: GraspAccuracy, outputs: torch.Tensor, targets: GraspTargets):
         metric.update(
-            decode_outputs(outputs, targets.matrices, anchor_grid=self.anchor_grid), targets
+            decode_outputs(
+                outputs,
+                targets.matrices,
+                anchor_grid=self.anchor_grid,
+                width_scale=float(self.config["data"]["width_scale"]),
+            ),
+            targets,
         )
 
     def checkpoint_fields(self) -> dict[str, Any]:
@@ -366,6 +386,7 @@ class GraspTask:
                     "crop_size",
                     "depth_scale",
                     "legacy_gt_crop",
+                    "width_scale",
                 )
             },
         }

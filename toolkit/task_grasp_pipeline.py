@@ -102,7 +102,13 @@ class GraspNet:
         from semgrasp.grasp_task import decode_outputs
 
         k = self.top_k if top_k is None else top_k
-        return decode_outputs(outputs, matrices, top_k=k, anchor_grid=self.anchor_grid)
+        return decode_outputs(
+            outputs,
+            matrices,
+            top_k=k,
+            anchor_grid=self.anchor_grid,
+            width_scale=self.view.width_scale,
+        )
 
     @classmethod
     def from_checkpoint(cls, path: str | os.PathLike[str], device: Any = "cpu", **options: Any):
@@ -298,7 +304,7 @@ class TaskGraspPipeline:
         import torch
 
         from semgrasp.datasets.grasp_dataset import grasps_to_image
-        from semgrasp.grasp_maps import DEFAULT_WIDTH_SCALE, decode_grasps
+        from semgrasp.grasp_maps import decode_grasps
 
         net = self.grasp_net
         with torch.inference_mode():
@@ -311,14 +317,14 @@ class TaskGraspPipeline:
         if view_keep is not None and self.restrict_to_mask:
             quality = np.where(view_keep, quality, 0.0).astype(np.float32)
         grasps, scores = decode_grasps(
-            quality, cos, sin, width, width_scale=DEFAULT_WIDTH_SCALE, top_k=net.top_k
+            quality, cos, sin, width, width_scale=net.view.width_scale, top_k=net.top_k
         )
         grasps = grasps_to_image(grasps, matrix)
         times["decoding"] = _clock(net.device) - forwarded
         decoded = {
             "quality": quality,
             "angle": np.arctan2(sin, cos) / 2,
-            "width": width * DEFAULT_WIDTH_SCALE,
+            "width": width * net.view.width_scale,
             "matrix": matrix,
         }
         if not len(grasps):

@@ -9,6 +9,7 @@ import pytest
 from semgrasp.geometry import wrap_angle
 from semgrasp.sim.camera_geometry import intrinsics, project
 from semgrasp.sim.grasp_trials import GraspSettings, plan_grasp
+from semgrasp.sim.gripper import DEFAULT_GRIPPER
 from semgrasp.sim.robot import DEFAULT_MOUNT, Observation, camera_mount, tool_pose
 
 SIZE = (320, 240)
@@ -47,7 +48,8 @@ def test_pixel_to_3d_to_pixel_round_trip(yaw):
     point = np.array([0.08, 0.01, 0.04])
     closing = np.array([math.cos(0.4), math.sin(0.4), 0.0])
     grasp, depth = _pixel_grasp(point, closing, 0.02, camera)
-    plan = plan_grasp(grasp, _observation(tool, DEFAULT_MOUNT, depth))
+    observation = _observation(tool, DEFAULT_MOUNT, depth)
+    plan = plan_grasp(grasp, observation, GraspSettings(opening="predicted"))
     assert plan.surface == pytest.approx(point, abs=1e-6)
     back, _ = project(plan.surface, K, camera)
     assert back[0] == pytest.approx(grasp[:2], abs=1e-6)
@@ -57,6 +59,11 @@ def test_pixel_to_3d_to_pixel_round_trip(yaw):
     assert plan.opening == pytest.approx(0.04, rel=0.03)
     # The tool goes grasp_depth below the surface (at most half way to the table).
     assert plan.position[2] == pytest.approx(0.04 - min(GraspSettings().grasp_depth, 0.02))
+    # The opening policies: + the margin (the default), the gripper's full stroke.
+    wider = plan_grasp(grasp, observation, GraspSettings(opening_margin=0.015))
+    assert wider.opening == pytest.approx(plan.opening + 0.015)
+    full = plan_grasp(grasp, observation, GraspSettings(opening="full"))
+    assert full.opening == DEFAULT_GRIPPER.max_opening
 
 
 def test_the_robots_estimate_not_the_truth_places_the_grasp():

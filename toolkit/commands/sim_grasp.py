@@ -29,6 +29,20 @@ def configure(parser: argparse.ArgumentParser) -> None:
         help="mask-grcnn: grow the predicted mask by PX pixels (default 0: as segmented)",
     )
     parser.add_argument(
+        "--opening",
+        choices=("predicted", "margin", "full"),
+        default="margin",
+        help="how far the gripper opens before it descends: the predicted width, the "
+        "predicted width + --opening-margin (default), or its full stroke",
+    )
+    parser.add_argument(
+        "--opening-margin",
+        type=float,
+        default=0.02,
+        metavar="M",
+        help="metres added to the predicted width with --opening margin (default 0.02)",
+    )
+    parser.add_argument(
         "--figure", type=int, default=6, metavar="N", help="trials drawn in the figure (default 6)"
     )
     add_run_options(parser, trials=100, out="runs/sim/grasp.json")
@@ -58,7 +72,15 @@ def run(args: argparse.Namespace) -> int:
     shard, size = check_run_options(args)
     if args.objects < 1:
         raise SemgraspError("--objects: at least 1")
-    settings = GraspSettings(preset=args.preset, objects=args.objects, size=size)
+    if args.opening_margin < 0:
+        raise SemgraspError("--opening-margin: metres, at least 0")
+    settings = GraspSettings(
+        preset=args.preset,
+        objects=args.objects,
+        size=size,
+        opening=args.opening,
+        opening_margin=args.opening_margin,
+    )
     options = {
         "segmenter": args.segmenter,
         "grasp_net": args.grasp_net,

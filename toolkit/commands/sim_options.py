@@ -20,7 +20,11 @@ def add_run_options(parser: argparse.ArgumentParser, *, trials: int, out: str) -
         metavar="i/n",
         help="run only trials k with k mod n = i (merge the records with `semgrasp sim merge`)",
     )
-    parser.add_argument("--size", default="320x240", help="camera image WxH (default 320x240)")
+    parser.add_argument(
+        "--size",
+        default="160x120",
+        help="camera image WxH (default 160x120: clutter-v1's, the zoo models' training size)",
+    )
     parser.add_argument("--catalogue", default=None, help="an object catalogue YAML of yours")
     parser.add_argument(
         "--calibration-views",

@@ -17,6 +17,27 @@ def configure(parser: argparse.ArgumentParser) -> None:
         help="dense (touching, partly stacked), discrete (apart) or demo "
         "(small, both layouts; the demo's and CI's data)",
     )
+    parser.add_argument(
+        "--benchmark",
+        default=None,
+        metavar="NAME",
+        help="make a named, versioned benchmark (clutter-v1) bit for bit: its preset, seed, "
+        "size, scenes and splits; --preset/--scenes/--objects/--seed/--size/--val-fraction "
+        "do not apply",
+    )
+    parser.add_argument(
+        "--splits",
+        default=None,
+        metavar="A,B",
+        help="with --benchmark: only these splits (e.g. test)",
+    )
+    parser.add_argument(
+        "--limit",
+        type=int,
+        default=None,
+        metavar="N",
+        help="with --benchmark: the first N scenes of each split (a byte-identical slice)",
+    )
     parser.add_argument("--scenes", type=int, default=10, help="number of scenes (default 10)")
     parser.add_argument(
         "--objects",
@@ -54,12 +75,14 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from rich.console import Console
-
     from semgrasp.commands.arguments import parse_size, progress_bar
     from semgrasp.errors import SemgraspError
     from semgrasp.sim.synth import PRESETS, generate
 
+    if args.benchmark is not None:
+        return _run_benchmark(args)
+    if args.splits is not None or args.limit is not None:
+        raise SemgraspError("--splits and --limit go with --benchmark NAME")
     if args.scenes < 1:
         raise SemgraspError("--scenes: at least 1")
     preset = PRESETS[args.preset]
@@ -84,6 +107,37 @@ def run(args: argparse.Namespace) -> int:
             validate_grasps=args.validate_grasps,
             progress=progress,
         )
+    _print_summary(summary)
+    return 0
+
+
+def _run_benchmark(args: argparse.Namespace) -> int:
+    from semgrasp.commands.arguments import progress_bar
+    from semgrasp.errors import SemgraspError
+    from semgrasp.sim.benchmark import make_benchmark
+
+    if args.limit is not None and args.limit < 1:
+        raise SemgraspError("--limit: at least 1")
+    if args.validate_grasps or args.catalogue:
+        raise SemgraspError("--benchmark fixes the catalogue and labels; drop those options")
+    splits = None if args.splits is None else [s for s in args.splits.split(",") if s]
+    with progress_bar(f"synth {args.benchmark}", quiet=args.quiet) as progress:
+        summary = make_benchmark(
+            args.benchmark,
+            args.out,
+            splits=splits,
+            limit=args.limit,
+            workers=args.workers,
+            overwrite=args.overwrite,
+            progress=progress,
+        )
+    _print_summary(summary)
+    return 0
+
+
+def _print_summary(summary) -> None:
+    from rich.console import Console
+
     validated = (
         f" ({summary.grasp_trials} trials, {summary.negative_grasps} failed → negative_grasps)"
         if summary.validate_grasps
@@ -95,7 +149,6 @@ def run(args: argparse.Namespace) -> int:
         "(VOC + annotations.json + depth/ + cameras/ + synth.json)",
         highlight=False,
     )
-    return 0
 
 
 def _object_range(text: str) -> tuple[int, int]:
