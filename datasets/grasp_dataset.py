@@ -339,16 +339,23 @@ class ViewSettings:
     zoom: tuple[float, float] = (1.0, 1.0)
     translate: float = 0.0
     width_scale: float = DEFAULT_WIDTH_SCALE
+    centre_on_mask: bool = False
 
     def matrix(
         self,
         image_size: tuple[int, int],
         grasps: np.ndarray | None = None,
         rng: np.random.Generator | None = None,
+        mask: np.ndarray | None = None,
     ) -> np.ndarray:
         """The view of an image; random augmentation when `rng` is given; the labels are
-        looked at only with `legacy_gt_crop`."""
+        looked at only with `legacy_gt_crop`. With `centre_on_mask` the window is centred on
+        the centroid of the target's `mask` (the segmented one at test time) instead of the
+        image centre, so a `crop_size` window keeps the target at full resolution."""
         centre = legacy_gt_centre(grasps) if self.legacy_gt_crop and grasps is not None else None
+        if self.centre_on_mask and mask is not None and np.any(mask):
+            rows, cols = np.nonzero(mask)
+            centre = (float(cols.mean()), float(rows.mean()))
         rotation, zoom, shift = 0.0, 1.0, (0.0, 0.0)
         if rng is not None:
             rotation = math.radians(rng.uniform(-self.rotation_deg, self.rotation_deg))
@@ -443,7 +450,7 @@ class GraspDataset:
         rng = None
         if self.train:
             rng = np.random.default_rng([self.seed, self.epoch, index])
-        matrix = self.view.matrix(sample.size, grasps, rng)
+        matrix = self.view.matrix(sample.size, grasps, rng, mask)
         inputs, moved = prepare_view(
             replace(sample, grasps=grasps, negative_grasps=np.zeros((0, 5))),
             matrix,

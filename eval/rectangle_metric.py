@@ -8,6 +8,12 @@ image, both hold:
 * the exact polygon IoU is **greater than** `iou_threshold` (0.25), computed on the full
   rectangles even where they leave the image (``semgrasp.geometry.grasp_iou``).
 
+The metric also measures the **opening error** of the best-ranked prediction: its opening
+against the opening of the ground-truth rectangle whose centre is nearest its centre,
+``|pred − gt| / gt`` (mean over images with a prediction) and the median ratio ``pred / gt``
+(below 1: the network predicts grasps too narrow — which a gripper that opens exactly as
+predicted meets as a collision).
+
 Only the `top_k` predictions with the highest scores are tried (top-1 by default; ties keep
 the given order); an image is correct when any of them is. With ``rule="cornell"`` the overlap
 is the original Cornell scorer's ``area(pred ∩ gt) / area(pred)`` and must exceed
@@ -64,6 +70,7 @@ class RectangleMetric:
         self.image_ids: list[Any] = []
         self.correct: list[bool] = []
         self.best_iou: list[float] = []
+        self.opening_ratio: list[float] = []  # top-1 opening / nearest ground truth's
         self.skipped: list[Any] = []
 
     def update(
@@ -102,6 +109,9 @@ class RectangleMetric:
                 hit = angle_ok & (grasp_overlap_over_a(pred, gt) > self.overlap_threshold)
             correct = bool(hit.any())
             best = float(np.where(angle_ok, iou, 0.0).max())
+            nearest = int(np.argmin(np.hypot(*(gt[:, :2] - pred[0, :2]).T)))
+            if gt[nearest, 3] > 0:
+                self.opening_ratio.append(float(pred[0, 3] / gt[nearest, 3]))
         self.image_ids.append(image_id)
         self.correct.append(correct)
         self.best_iou.append(best)
@@ -113,10 +123,13 @@ class RectangleMetric:
         ``accuracy`` (correct / n; NaN when n is 0), ``n`` (images scored), ``correct`` (count),
         ``per_image`` ({image_id: bool}), ``best_iou`` ({image_id: the highest IoU of a top-k
         prediction with a ground truth whose angle matches, 0 if none}), ``mean_best_iou``,
-        ``skipped`` (ids of images without ground truth) and the settings used.
+        ``skipped`` (ids of images without ground truth), ``opening_error_mean`` (mean
+        ``|pred − gt| / gt`` of the top-1 opening against the nearest ground truth's; NaN with no
+        prediction), ``opening_ratio_median`` (median ``pred / gt``) and the settings used.
         """
         n = len(self.correct)
         hits = int(sum(self.correct))
+        ratios = np.asarray(self.opening_ratio)
         return {
             "accuracy": hits / n if n else float("nan"),
             "n": n,
@@ -125,6 +138,8 @@ class RectangleMetric:
             "best_iou": dict(zip(self.image_ids, self.best_iou, strict=True)),
             "mean_best_iou": float(np.mean(self.best_iou)) if n else float("nan"),
             "skipped": list(self.skipped),
+            "opening_error_mean": float(np.mean(np.abs(ratios - 1))) if len(ratios) else math.nan,
+            "opening_ratio_median": float(np.median(ratios)) if len(ratios) else math.nan,
             "settings": self.settings(),
         }
 
@@ -147,7 +162,7 @@ class RectangleMetric:
         result = self.compute()
         for key in ("per_image", "best_iou"):
             result[key] = {str(k): v for k, v in result[key].items()}
-        for key in ("accuracy", "mean_best_iou"):
+        for key in ("accuracy", "mean_best_iou", "opening_error_mean", "opening_ratio_median"):
             if isinstance(result[key], float) and math.isnan(result[key]):
                 result[key] = None
         result["skipped"] = [str(k) for k in result["skipped"]]

@@ -39,12 +39,22 @@ Method = Callable[[np.ndarray, np.ndarray, str, Observation], Any]
 @dataclass(frozen=True)
 class MethodSpec:
     """A registered method: `build(options)` returns the callable; `needs` names the options
-    it requires (e.g. checkpoints)."""
+    it requires (e.g. checkpoints); an option missing from the call defaults to ``zoo:NAME``
+    with the name `ZOO_DEFAULTS` gives it, when the zoo has that model."""
 
     name: str
     description: str
     build: Callable[[dict[str, Any]], Method]
     needs: tuple[str, ...] = ()
+    zoo: dict[str, str] | None = None  # per-method zoo defaults that differ from ZOO_DEFAULTS
+
+
+# The zoo models a method's options default to (`semgrasp zoo list`).
+ZOO_DEFAULTS = {
+    "segmenter": "improved-deeplabv3plus",
+    "grasp_net": "grconvnet",
+    "detector": "ssdlite",
+}
 
 
 METHODS: dict[str, MethodSpec] = {}
@@ -67,10 +77,26 @@ def build_method(name: str, options: dict[str, Any] | None = None) -> Method:
     if name not in METHODS:
         raise SemgraspError(f"unknown method {name!r} (known: {', '.join(sorted(METHODS))})")
     spec, options = METHODS[name], dict(options or {})
+    options.update(zoo_options(spec, options))
     missing = [need for need in spec.needs if not options.get(need)]
     if missing:
-        raise SemgraspError(f"method {name!r} needs {', '.join(option_flag(m) for m in missing)}")
+        raise SemgraspError(
+            f"method {name!r} needs {', '.join(option_flag(m) for m in missing)} (the zoo has "
+            "no default model for it: `semgrasp zoo list`)"
+        )
     return spec.build(options)
+
+
+def zoo_options(spec: MethodSpec, options: dict[str, Any]) -> dict[str, str]:
+    """``zoo:NAME`` for each of `spec`'s needs that `options` leave empty and the zoo has."""
+    from semgrasp.models.pretrained import has_model
+
+    defaults = {**ZOO_DEFAULTS, **(spec.zoo or {})}
+    return {
+        need: f"zoo:{defaults[need]}"
+        for need in spec.needs
+        if not options.get(need) and need in defaults and has_model(defaults[need])
+    }
 
 
 class OracleMethod:
@@ -274,6 +300,7 @@ for _spec in (
         "segmenter + target mask + GR-ConvNet (the main paper's structure)",
         _mask_grcnn,
         ("segmenter", "grasp_net"),
+        {"grasp_net": "grconvnet-blank"},
     ),
     MethodSpec("grcnn", "GR-ConvNet alone on the whole image", _grcnn, ("grasp_net",)),
     MethodSpec(
@@ -287,6 +314,7 @@ for _spec in (
         "GR-ConvNet on the true target mask (a perfect segmenter)",
         _ground_truth(box=False),
         ("grasp_net",),
+        {"grasp_net": "grconvnet-blank"},
     ),
     MethodSpec(
         "gt-box-grcnn",
@@ -316,5 +344,6 @@ register_method(
         "multi-task REM: the grasps whose predicted object class is the target (no segmenter)",
         _rem,
         ("grasp_net",),
+        {"grasp_net": "rem-multitask"},
     )
 )

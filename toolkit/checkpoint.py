@@ -36,10 +36,14 @@ def save_checkpoint(path: str | os.PathLike[str], **fields: Any) -> Path:
 
 
 def load_checkpoint(path: str | os.PathLike[str], map_location: Any = "cpu") -> dict[str, Any]:
-    """Read a checkpoint with ``weights_only=True``; a foreign or broken file is a DataError."""
+    """Read a checkpoint with ``weights_only=True``; a foreign or broken file is a DataError.
+    ``zoo:NAME`` reads the zoo's model after checking its sha256 (`semgrasp.models.pretrained`).
+    """
     import torch
 
-    path = Path(path)
+    from semgrasp.models.pretrained import resolve_checkpoint
+
+    path = resolve_checkpoint(path)
     if not path.is_file():
         raise DataError(path, None, "checkpoint file not found")
     try:
@@ -54,6 +58,17 @@ def load_checkpoint(path: str | os.PathLike[str], map_location: Any = "cpu") -> 
         if key not in payload:
             raise DataError(path, key, "missing")
     return payload
+
+
+def record_dir(checkpoint: str | os.PathLike[str]) -> Path:
+    """Where a command's records go by default for `checkpoint`: its run folder
+    (``runs/<name>/checkpoints/x.pt`` → ``runs/<name>``), ``runs/zoo/<NAME>`` for ``zoo:NAME``."""
+    from semgrasp.models.pretrained import ZOO_PREFIX
+
+    text = os.fspath(checkpoint)
+    if text.startswith(ZOO_PREFIX):
+        return Path("runs") / "zoo" / text[len(ZOO_PREFIX) :]
+    return Path(text).parent.parent
 
 
 def model_from_checkpoint(path: str | os.PathLike[str], map_location: Any = "cpu"):

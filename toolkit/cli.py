@@ -93,6 +93,10 @@ COMMANDS: tuple[Command, ...] = (
     Command(
         "score", "semgrasp.commands.score", "check a suite's thresholds (JUnit XML, exit 1 on fail)"
     ),
+    Command("zoo list", "semgrasp.commands.zoo_list", "the shipped trained models (zoo:NAME)"),
+    Command("zoo verify", "semgrasp.commands.zoo_verify", "check every zoo file's sha256, load it"),
+    Command("zoo add", "semgrasp.commands.zoo_add", "pack a training checkpoint into a zoo"),
+    Command("zoo rescore", "semgrasp.commands.zoo_rescore", "re-score zoo models on their data"),
 )
 
 GROUPS: dict[str, str] = {
@@ -101,6 +105,7 @@ GROUPS: dict[str, str] = {
     "predict": "run a trained model on images",
     "sim": "the SAPIEN eye-in-hand scene: viewpoint and grasp trials, hand-eye calibration",
     "train": "train a model with the shared engine",
+    "zoo": "the model zoo: trained weights shipped with semgrasp, loaded as zoo:NAME",
 }
 
 

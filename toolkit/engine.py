@@ -60,6 +60,7 @@ TRAIN_DEFAULTS: dict[str, Any] = {
     "grad_clip": None,
     "monitor": None,
     "monitor_mode": "max",
+    "init": None,  # a checkpoint (or zoo:NAME) of the same model to start from: fine-tuning
 }
 
 
@@ -195,6 +196,20 @@ def _jsonable(value: Any) -> Any:
     return value
 
 
+def init_weights(model: nn.Module, checkpoint: str) -> None:
+    """Load `checkpoint`'s weights into `model` (fine-tuning); the shapes must agree."""
+    from semgrasp.errors import DataError
+
+    state = load_checkpoint(checkpoint)["state_dict"]
+    try:
+        model.load_state_dict(state)
+    except RuntimeError as error:
+        first = str(error).splitlines()[0]
+        raise DataError(
+            checkpoint, "state_dict", f"does not fit the model being trained ({first})"
+        ) from None
+
+
 class Engine:
     """Train a `Task` under a config (`TRAIN_DEFAULTS` layout under the ``train`` key)."""
 
@@ -238,6 +253,8 @@ class Engine:
         start_epoch, step, best = 0, 0, None
         if resume:
             start_epoch, step, best = self._restore(model, optimizer, scaler)
+        elif self.train_config.get("init"):
+            init_weights(model, str(self.train_config["init"]))
 
         train_set = self.task.train_dataset()
         val_set = self.task.val_dataset()

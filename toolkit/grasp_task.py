@@ -11,12 +11,16 @@ Config layout (recipes in ``semgrasp/recipes/grasp-*.yaml``; every key may be se
             size, inputs, mask_mode, crop_size, depth_scale, legacy_gt_crop, rotation_deg,
             zoom, translate, max_pixels}
            width_scale (network pixels of opening per unit of the width map: targets
-           ``opening / width_scale``, decoded ``× width_scale``; stored in the checkpoint)}
+           ``opening / width_scale``, decoded ``× width_scale``; stored in the checkpoint),
+           centre_on_mask (mask modes: the crop_size window centred on the target's mask)}
     loss:  auto | smooth_l1 | mse   (auto: smooth L1 for GR-ConvNet, MSE for GG-CNN, the
            anchor loss for REM)
     quality_positive_weight: the weight of the quality map's positive pixels (grasp centres)
            in its loss, the others 1: positives are a few per cent of the pixels, and at 1
            a network can sit at the all-zero map for hundreds of steps (docs/zoo.md)
+    width_loss_pixels: all | grasp — the width map's loss over every pixel (GR-ConvNet's) or
+           only over the grasp pixels (quality target > 0): trained everywhere, the width
+           regresses towards the 0 around the small drawn rectangles and decodes too narrow
     train: see semgrasp.engine.TRAIN_DEFAULTS
 
 Targets and views: `semgrasp.datasets.grasp_dataset`. The loss is the sum over the four maps
@@ -68,9 +72,11 @@ GRASP_DEFAULTS: dict[str, Any] = {
         "translate": 0.0,
         "max_pixels": None,
         "width_scale": 150.0,
+        "centre_on_mask": False,
     },
     "loss": "auto",
     "quality_positive_weight": 1.0,
+    "width_loss_pixels": "all",
     "train": {**TRAIN_DEFAULTS, "monitor": "accuracy"},
 }
 DEFAULT_LOSS = {"ggcnn": "mse", "ggcnn2": "mse"}  # GR-ConvNet and anything else: smooth_l1
@@ -121,6 +127,7 @@ def view_settings(data: Mapping[str, Any], *, train: bool):
         depth_scale=float(data["depth_scale"]),
         legacy_gt_crop=bool(data["legacy_gt_crop"]),
         width_scale=float(data["width_scale"]),
+        centre_on_mask=bool(data["centre_on_mask"]),
         **augment,
     )
 
@@ -290,6 +297,8 @@ class GraspTask:
             loss = DEFAULT_LOSS.get(name, "smooth_l1")
         if loss not in ("smooth_l1", "mse", "anchor"):
             raise SemgraspError(f"loss: {loss!r} is not auto, smooth_l1 or mse")
+        if config.get("width_loss_pixels", "all") not in ("all", "grasp"):
+            raise SemgraspError("width_loss_pixels: all or grasp")
         self.loss_name = loss
 
     def _resolve_anchors(self, defaults: Mapping[str, Any]) -> None:
@@ -353,7 +362,13 @@ class GraspTask:
         quality = targets.maps[:, 0]
         weight = 1.0 + (float(self.config["quality_positive_weight"]) - 1.0) * quality
         quality_loss = (loss_fn(outputs[:, 0], quality, reduction="none") * weight).mean()
-        return quality_loss + sum(loss_fn(outputs[:, k], targets.maps[:, k]) for k in (1, 2, 3))
+        angle_loss = sum(loss_fn(outputs[:, k], targets.maps[:, k]) for k in (1, 2))
+        if self.config["width_loss_pixels"] == "grasp":
+            width = loss_fn(outputs[:, 3], targets.maps[:, 3], reduction="none")
+            width_loss = (width * quality).sum() / quality.sum().clamp(min=1.0)
+        else:
+            width_loss = loss_fn(outputs[:, 3], targets.maps[:, 3])
+        return quality_loss + angle_loss + width_loss
 
     def new_metric(self) -> GraspAccuracy:
         return GraspAccuracy(legacy_gt_crop=bool(self.config["data"]["legacy_gt_crop"]))
@@ -387,6 +402,7 @@ class GraspTask:
                     "depth_scale",
                     "legacy_gt_crop",
                     "width_scale",
+                    "centre_on_mask",
                 )
             },
         }

@@ -280,7 +280,7 @@ class TaskGraspPipeline:
             )
         view = self.grasp_net.view
         sample = Sample(stem="input", image=image, depth=scene_depth)
-        matrix = view.matrix(rgb.shape[:2], gt_grasps)
+        matrix = view.matrix(rgb.shape[:2], gt_grasps, mask=keep)
         inputs, moved = prepare_view(
             sample, matrix, view.size, view.inputs, mask=keep, depth_scale=view.depth_scale
         )

@@ -60,7 +60,19 @@ def training_config(args: Any, load: Callable[..., dict[str, Any]]) -> dict[str,
             raise SemgraspError("--resume needs the --name of the run to continue")
         saved = Path(args.runs_dir) / args.name / "config.yaml"
         return load(saved=saved, overrides=args.overrides)
-    return load(args.recipe, args.overrides)
+    config = load(args.recipe, args.overrides)
+    if getattr(args, "init", None):
+        config["train"]["init"] = str(args.init)
+    return config
+
+
+def add_init_option(parser: Any) -> None:
+    """``--init CKPT``: start training from a checkpoint's weights (``zoo:NAME`` too)."""
+    parser.add_argument(
+        "--init",
+        metavar="CKPT",
+        help="start from this checkpoint's weights, e.g. zoo:grconvnet (fine-tuning)",
+    )
 
 
 def run_directory(args: Any, config: dict[str, Any]) -> Path:

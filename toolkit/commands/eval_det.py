@@ -24,6 +24,7 @@ def run(args: argparse.Namespace) -> int:
     import numpy as np
     import torch
 
+    from semgrasp.checkpoint import record_dir
     from semgrasp.datasets.grasp_dataset import ClutterSource
     from semgrasp.detection_task import sample_boxes
     from semgrasp.errors import SemgraspError
@@ -66,7 +67,7 @@ def run(args: argparse.Namespace) -> int:
     out = (
         Path(args.out)
         if args.out
-        else Path(args.checkpoint).parent.parent / f"eval-det-{args.split}.json"
+        else record_dir(args.checkpoint) / f"eval-det-{args.split}.json"
     )
     record = make_record(
         "eval.det",

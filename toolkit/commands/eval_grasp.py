@@ -79,7 +79,7 @@ def run(args: argparse.Namespace) -> int:
 
     import numpy as np
 
-    from semgrasp.checkpoint import load_checkpoint
+    from semgrasp.checkpoint import load_checkpoint, record_dir
     from semgrasp.datasets.grasp_dataset import ClutterSource, CornellSource
     from semgrasp.errors import SemgraspError
     from semgrasp.eval.grasp_eval import evaluate_grasp_net
@@ -150,7 +150,7 @@ def run(args: argparse.Namespace) -> int:
     out = (
         Path(args.out)
         if args.out
-        else checkpoints[0].parent.parent / f"eval-grasp-{args.split}.json"
+        else record_dir(checkpoints[0]) / f"eval-grasp-{args.split}.json"
     )
     write_record(out, record)
     if record["same_checkpoint_all_folds"]:

@@ -20,7 +20,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from semgrasp.checkpoint import model_from_checkpoint
+    from semgrasp.checkpoint import model_from_checkpoint, record_dir
     from semgrasp.datasets.segmentation_dataset import SegmentationDataset, VOCSource
     from semgrasp.distributed import pick_device
     from semgrasp.errors import DataError
@@ -48,7 +48,7 @@ def run(args: argparse.Namespace) -> int:
         image, label = dataset.sample_arrays(index)
         metric.update(segmenter(image), label)
     summary = metric.summary()
-    out = Path(args.out) if args.out else checkpoint_path.parent.parent / f"eval-{args.split}.json"
+    out = Path(args.out) if args.out else record_dir(checkpoint_path) / f"eval-{args.split}.json"
     plot = Path(args.plot) if args.plot else out.with_suffix(".png")
     plot_confusion(metric.compute()["confusion"], classes, plot)
     record = make_record(

@@ -61,6 +61,7 @@ REM_ROW = "multi-task REM (grasp class = target)"
 
 def run(args: argparse.Namespace) -> int:
     from semgrasp.atomic import atomic_write_text
+    from semgrasp.checkpoint import record_dir
     from semgrasp.datasets.grasp_dataset import ClutterSource
     from semgrasp.errors import SemgraspError
     from semgrasp.eval.task_grasp import evaluate_task_grasp
@@ -168,7 +169,7 @@ def run(args: argparse.Namespace) -> int:
     out = (
         Path(args.out)
         if args.out
-        else Path(args.grasp).parent.parent / f"eval-task-grasp-{args.split}.json"
+        else record_dir(args.grasp) / f"eval-task-grasp-{args.split}.json"
     )
     table_path = Path(args.table) if args.table else out.with_suffix(".md")
     record = metric.record(

@@ -10,8 +10,11 @@ from semgrasp.commands.sim_options import add_run_options
 def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--segmenter",
+        nargs="?",
+        const="zoo:improved-deeplabv3plus",
         default=None,
-        help="segmentation checkpoint for the semantic images (default: ground truth)",
+        help="segmentation checkpoint for the semantic images; alone: the zoo's improved "
+        "DeepLabV3+ (default: the simulator's ground-truth semantics)",
     )
     parser.add_argument(
         "--segmenter-size", type=int, default=None, help="its input size (default: its own)"

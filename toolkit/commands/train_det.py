@@ -7,6 +7,9 @@ from pathlib import Path
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
+    from semgrasp.commands.arguments import add_init_option
+
+    add_init_option(parser)
     parser.add_argument("--data", help="clutter folder (semgrasp synth)")
     parser.add_argument("--recipe", default="quick", help="shipped recipe (quick) or a YAML file")
     parser.add_argument("--name", help="run name: runs/<name>/ (default: model and UTC time)")

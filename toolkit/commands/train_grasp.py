@@ -7,6 +7,9 @@ from pathlib import Path
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
+    from semgrasp.commands.arguments import add_init_option
+
+    add_init_option(parser)
     parser.add_argument("--data", help="clutter folder (semgrasp synth) or Cornell folder")
     parser.add_argument("--format", choices=("clutter", "cornell"), help="default: the recipe's")
     parser.add_argument(

@@ -7,6 +7,9 @@ from pathlib import Path
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
+    from semgrasp.commands.arguments import add_init_option
+
+    add_init_option(parser)
     parser.add_argument("--data", help="VOC segmentation folder (JPEGImages, SegmentationClass…)")
     parser.add_argument("--model", help="registered model name (default: the recipe's)")
     parser.add_argument(
