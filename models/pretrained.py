@@ -173,9 +173,7 @@ def resolve_checkpoint(path: str | os.PathLike[str]) -> Path:
     return Path(text)
 
 
-def pack_checkpoint(
-    checkpoint: Mapping[str, Any], *, half: bool = True
-) -> dict[str, Any]:
+def pack_checkpoint(checkpoint: Mapping[str, Any], *, half: bool = True) -> dict[str, Any]:
     """A slim copy of a training checkpoint for shipping: the fields a model needs to load
     and describe itself, floating-point weights as float16 when `half`."""
     import torch

@@ -25,11 +25,13 @@ BENCHMARKS_DIR = Path(__file__).with_name("benchmarks")
 
 @dataclass(frozen=True)
 class BenchmarkSplit:
-    """Scenes ``first`` … ``end − 1``, views `views` of each."""
+    """Scenes ``first`` … ``end − 1``, views `views` of each; `kind` ``image`` / ``object``
+    for an image-wise / object-wise test split, else None."""
 
     first: int
     end: int
     views: tuple[str, ...]
+    kind: str | None = None
 
     def scenes(self) -> range:
         return range(self.first, self.end)
@@ -61,6 +63,18 @@ class Benchmark:
                 if split.first <= int(scene) < split.end and view in split.views:
                     lists[name].append(stem)
         return lists
+
+
+def split_kind(data: str | os.PathLike[str], split: str) -> str | None:
+    """``image`` / ``object`` when `split` of the folder `data` is a benchmark split of that
+    kind (its ``benchmark.json`` says so), else None."""
+    import json
+
+    path = Path(data) / "benchmark.json"
+    try:
+        return json.loads(path.read_text(encoding="utf-8"))["splits"][split].get("kind")
+    except (OSError, ValueError, KeyError, TypeError, AttributeError):
+        return None
 
 
 def benchmark_names() -> list[str]:
@@ -95,9 +109,10 @@ def load_benchmark(name: str | os.PathLike[str]) -> Benchmark:
             first, end = (int(v) for v in split["scenes"])
             chosen = tuple(str(v) for v in split.get("views", views))
             unknown = sorted(set(chosen) - set(views))
-            if unknown or not 0 <= first < end:
+            kind = split.get("kind")
+            if unknown or not 0 <= first < end or kind not in (None, "image", "object"):
                 raise ValueError(f"split {split_name}: scenes {first}–{end}, views {chosen}")
-            splits[str(split_name)] = BenchmarkSplit(first, end, chosen)
+            splits[str(split_name)] = BenchmarkSplit(first, end, chosen, kind)
         return Benchmark(str(raw["name"]), int(raw["version"]), int(raw["seed"]), preset, splits)
     except (KeyError, TypeError, ValueError) as error:
         raise DataError(path, None, f"not a benchmark definition ({error})") from error

@@ -48,7 +48,7 @@ from typing import Any
 import numpy as np
 
 from semgrasp.sim.clutter_scene import TABLE_HALF_SIZE
-from semgrasp.sim.grasp_methods import METHODS, Method, build_method
+from semgrasp.sim.grasp_methods import METHODS, Method, build_method, zoo_options
 from semgrasp.sim.gripper import DEFAULT_GRIPPER, ParallelGripperSpec
 from semgrasp.sim.robot import Observation, home_pose, tool_pose
 
@@ -365,6 +365,8 @@ def run_grasp_trials(
 
     if method not in METHODS:
         build_method(method)  # raises the error that names the known methods
+    method_options = dict(method_options or {})
+    method_options.update(zoo_options(METHODS[method], method_options))  # named in the record
     build_method(method, method_options)  # fail early, before workers start, on bad options
     hand_eye, calibration = run_calibration(
         settings.size,

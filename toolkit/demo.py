@@ -23,55 +23,64 @@ MARKER = "demo.json"  # the record a finished or started demo leaves in its fold
 
 @dataclass(frozen=True)
 class DemoProfile:
-    """Sizes of a demo run. Pixel sizes are the networks' input sides; epochs are passes over
-    the training images (`fold_epochs` for the k-fold networks, which see fewer images per
-    epoch); trials are simulated episodes."""
+    """Sizes of a demo run. `scenes`: the demo's own generated scenes (conversion, training);
+    `test_scenes`: scenes of each clutter-v1 test split regenerated for scoring the zoo; pixel
+    sizes are network input sides; epochs are passes over the training images; trials are
+    simulated episodes (`workers` processes)."""
 
     scenes: int
+    test_scenes: int
     seg_size: int
-    seg_epochs: int
+    scratch_epochs: int
+    finetune_epochs: int
     grasp_size: int
-    grasp_epochs: int
-    fold_epochs: int
-    folds: int
     viewpoint_trials: int
     grasp_trials: int
-    sim_size: str
     bench_iterations: int
+    workers: int = 2
     batch_size: int = 8
 
 
 PROFILES: dict[str, DemoProfile] = {
-    # sized for a 2-core laptop CPU in well under 20 minutes (docs/demo.md has the timings)
+    # sized for ≤ 12 minutes on a 2-core laptop CPU (docs/demo.md has the timings)
     "default": DemoProfile(
-        scenes=60,
+        scenes=30,
+        test_scenes=20,
         seg_size=96,
-        seg_epochs=30,
+        scratch_epochs=8,
+        finetune_epochs=2,
         grasp_size=96,
-        grasp_epochs=75,  # ≈ 900 steps: GR-ConvNet's quality head leaves 0 after ≈ 450
-        fold_epochs=110,  # ≈ 900 steps on a fold's 60 images
-        folds=2,
-        viewpoint_trials=6,
-        grasp_trials=10,
-        sim_size="160x120",
+        viewpoint_trials=20,
+        grasp_trials=100,
         bench_iterations=10,
     ),
     # every stage at the smallest size that still exercises it: for the tests
     "tiny": DemoProfile(
-        scenes=6,
+        scenes=4,
+        test_scenes=1,
         seg_size=32,
-        seg_epochs=1,
+        scratch_epochs=1,
+        finetune_epochs=1,
         grasp_size=32,
-        grasp_epochs=1,
-        fold_epochs=1,
-        folds=2,
         viewpoint_trials=1,
         grasp_trials=1,
-        sim_size="96x72",
         bench_iterations=1,
+        workers=1,
         batch_size=4,
     ),
 }
+
+# The simulated methods of the demo's table, each with the zoo's models (`semgrasp zoo list`).
+SIM_METHODS = (
+    "oracle",
+    "mask-grcnn",
+    "gt-mask-grcnn",
+    "box-grcnn",
+    "grcnn",
+    "ssd-grcnn",
+    "yolo-gg",
+    "rem",
+)
 
 
 @dataclass(frozen=True)
@@ -81,24 +90,24 @@ class DemoStep:
 
 
 def demo_steps(out: Path, profile: DemoProfile, seed: int = 0) -> list[DemoStep]:
-    """The demo's stages as `semgrasp` argument lists, in order."""
-    from semgrasp.datasets.splits import CLUTTER_SCENE_RULE
-
+    """The demo's stages as `semgrasp` argument lists, in order: the zoo's models score the
+    benchmark and run the trials; short trainings (from scratch and fine-tuning from the zoo)
+    show the training path on the demo's own data."""
     data, runs = out / "data", out / "runs"
-    demo, labelme = data / "demo", data / "labelme"
+    demo, labelme, bench = data / "demo", data / "labelme", data / "clutter-v1-test"
 
     def phases(epochs: int) -> str:
         return f"train.phases=[{{epochs: {epochs}, batch_size: {profile.batch_size}}}]"
 
-    seg_common = ["--data", str(demo), "--recipe", "quick", "--runs-dir", str(runs)]
-    seg_overrides = [f"data.size={profile.seg_size}", phases(profile.seg_epochs)]  # KEY=VALUE last
-    grasp_epochs, fold_epochs = phases(profile.grasp_epochs), phases(profile.fold_epochs)
-    improved = runs / "improved_deeplabv3plus" / "checkpoints" / "best.pt"
-    baseline = runs / "deeplabv3plus" / "checkpoints" / "best.pt"
-    grasp = runs / "grconvnet" / "checkpoints" / "last.pt"
-    sim = ["--size", profile.sim_size, "--seed", str(seed), "--quiet"]
+    def train(kind: str, name: str, *options: str) -> list[str]:
+        return ["train", kind, "--data", str(demo), "--name", name, "--runs-dir", str(runs)] + [
+            *options
+        ]
+
+    sim = ["--seed", str(seed), "--workers", str(profile.workers), "--quiet"]
     steps = [
         DemoStep("doctor", ["doctor", "--json", str(runs / "doctor.json")]),
+        DemoStep("check the model zoo (sha256, loading)", ["zoo", "verify"]),
         DemoStep(
             "generate the demo dataset",
             ["synth", str(demo), "--preset", "demo", "--scenes", str(profile.scenes)]
@@ -121,89 +130,86 @@ def demo_steps(out: Path, profile: DemoProfile, seed: int = 0) -> list[DemoStep]
             + ["--overwrite", "--quiet"],
         ),
         DemoStep(
-            "train the improved DeepLabV3+",
-            ["train", "seg", *seg_common, "--name", "improved_deeplabv3plus", *seg_overrides],
+            "regenerate the first scenes of clutter-v1's test splits",
+            ["synth", "--benchmark", "clutter-v1", str(bench), "--splits", "test,test_iw"]
+            + ["--limit", str(profile.test_scenes), "--overwrite", "--quiet"],
         ),
         DemoStep(
-            "train the DeepLabV3+ baseline (same MobileNetV2 encoder, no CBAM / AFFM)",
-            ["train", "seg", *seg_common, "--name", "deeplabv3plus", "--model", "deeplabv3plus"]
-            + [*seg_overrides, "model.options={backbone: mobilenet_v2}"],
+            "train the improved DeepLabV3+ from scratch (short)",
+            train("seg", "seg-scratch", "--recipe", "quick", f"data.size={profile.seg_size}")
+            + [phases(profile.scratch_epochs)],
         ),
         DemoStep(
-            "train GR-ConvNet",
-            ["train", "grasp", "--data", str(demo), "--recipe", "quick", "--name", "grconvnet"]
-            + ["--runs-dir", str(runs), f"data.size={profile.grasp_size}", grasp_epochs],
+            "fine-tune the zoo's improved DeepLabV3+ on the demo data",
+            train("seg", "seg-finetuned", "--recipe", "quick", "--init")
+            + ["zoo:improved-deeplabv3plus", "data.size=160", phases(profile.finetune_epochs)],
+        ),
+        DemoStep(
+            "train GR-ConvNet from scratch (short)",
+            train(
+                "grasp", "grconvnet-scratch", "--recipe", "zoo", f"data.size={profile.grasp_size}"
+            )
+            + [phases(profile.scratch_epochs)],
+        ),
+        DemoStep(
+            "fine-tune the zoo's GR-ConvNet on the demo data",
+            train("grasp", "grconvnet-finetuned", "--recipe", "zoo", "--init", "zoo:grconvnet")
+            + [phases(profile.finetune_epochs)],
         ),
     ]
-    for name, checkpoint in (("improved_deeplabv3plus", improved), ("deeplabv3plus", baseline)):
-        steps.append(
+    segmenters = (
+        ("improved-deeplabv3plus", "improved_deeplabv3plus", []),
+        ("deeplabv3plus-mobilenetv2", "deeplabv3plus", ["--option", "backbone=mobilenet_v2"]),
+    )
+    for zoo_name, builder, options in segmenters:
+        steps += [
             DemoStep(
-                f"evaluate {name}",
-                ["eval", "seg", "--checkpoint", str(checkpoint), "--data", str(demo)]
-                + ["--split", "val", "--device", "cpu"],
-            )
-        )
-        options = ["--option", "backbone=mobilenet_v2"] if name == "deeplabv3plus" else []
-        steps.append(
+                f"score zoo:{zoo_name} on clutter-v1 test",
+                ["eval", "seg", "--checkpoint", f"zoo:{zoo_name}", "--data", str(bench)]
+                + ["--split", "test", "--device", "cpu"]
+                + ["--out", str(runs / f"eval-seg-{zoo_name}.json")],
+            ),
             DemoStep(
-                f"time {name}",
-                ["bench", "model", name, "--size", str(profile.seg_size), *options]
+                f"time {builder}",
+                ["bench", "model", builder, "--size", "160", *options]
                 + ["--num-classes", str(_class_count()), "--warmup", "2"]
                 + ["--iterations", str(profile.bench_iterations), "--threads", "2"]
-                + ["--out", str(runs / f"bench-{name}.json")],
-            )
+                + ["--out", str(runs / f"bench-{zoo_name}.json")],
+            ),
+        ]
+    steps.append(
+        DemoStep(
+            "score the fine-tuned segmenter on clutter-v1 test",
+            ["eval", "seg", "--checkpoint", str(runs / "seg-finetuned/checkpoints/last.pt")]
+            + ["--data", str(bench), "--split", "test", "--device", "cpu"]
+            + ["--out", str(runs / "eval-seg-finetuned.json")],
         )
-    for split in ("image", "object"):
-        # k-fold as the field reports Cornell: one network per fold, scored on its held-out
-        # fold; object-wise keeps the two views of a scene (the same objects) in one fold
-        split_file = runs / f"split-{split}.json"
-        disjoint = ["--object-wise", "--object-rule", CLUTTER_SCENE_RULE]
-        disjoint = disjoint if split == "object" else []
+    )
+    for split, kind in (("test_iw", "image"), ("test", "object")):
         steps.append(
             DemoStep(
-                f"{split}-wise {profile.folds}-fold split",
-                ["split", str(demo), "--format", "coco", "--kind", "kfold"]
-                + ["--folds", str(profile.folds), *disjoint, "--out", str(split_file)],
-            )
-        )
-        fold_checkpoints = []
-        for fold in range(profile.folds):
-            name = f"grconvnet-{split}-fold{fold}"
-            fold_checkpoints.append(str(runs / name / "checkpoints" / "last.pt"))
-            steps.append(
-                DemoStep(
-                    f"train GR-ConvNet on {split}-wise fold {fold}",
-                    ["train", "grasp", "--data", str(demo), "--recipe", "quick", "--name", name]
-                    + ["--split-file", str(split_file), "--fold", str(fold)]
-                    + ["--runs-dir", str(runs), f"data.size={profile.grasp_size}", fold_epochs],
-                )
-            )
-        steps.append(
-            DemoStep(
-                f"evaluate GR-ConvNet {split}-wise",
-                ["eval", "grasp", "--checkpoint", *fold_checkpoints, "--data", str(demo)]
-                + ["--split-file", str(split_file)]
-                + ["--out", str(runs / f"eval-grasp-{split}.json")],
+                f"score zoo:grconvnet {kind}-wise (clutter-v1 {split})",
+                ["eval", "grasp", "--checkpoint", "zoo:grconvnet", "--data", str(bench)]
+                + ["--split", split, "--out", str(runs / f"eval-grasp-{kind}.json")],
             )
         )
     steps += [
         DemoStep(
-            "task-oriented grasping in clutter",
-            ["eval", "task-grasp", "--data", str(demo), "--grasp", str(grasp)]
-            + ["--seg", str(improved), "--out", str(runs / "eval-task-grasp.json")],
+            "task-oriented grasping in clutter (the zoo's models)",
+            ["eval", "task-grasp", "--data", str(bench), "--split", "test"]
+            + ["--out", str(runs / "eval-task-grasp.json")],
         ),
         DemoStep(
-            "simulated viewpoint adjustment",
+            "simulated viewpoint adjustment (the zoo's segmenter)",
             ["sim", "viewpoint", "--trials", str(profile.viewpoint_trials), *sim]
-            + ["--segmenter", str(improved), "--out", str(runs / "sim-viewpoint.json")],
+            + ["--segmenter", "--out", str(runs / "sim-viewpoint.json")],
         ),
     ]
-    for method in ("mask-grcnn", "grcnn", "box-grcnn"):
+    for method in SIM_METHODS:
         steps.append(
             DemoStep(
                 f"simulated grasp trials: {method}",
-                ["sim", "grasp", "--method", method, "--trials", str(profile.grasp_trials)]
-                + ["--segmenter", str(improved), "--grasp-net", str(grasp), *sim]
+                ["sim", "grasp", "--method", method, "--trials", str(profile.grasp_trials), *sim]
                 + ["--out", str(runs / f"sim-grasp-{method}.json")],
             )
         )

@@ -5,6 +5,7 @@
 # are disjoint, and every object is sampled afresh in its scene, so val and test share no
 # object with train: test is the object-wise (OW) split. test_iw holds the third view (o2)
 # of the training scenes: the same objects in an unseen image, the image-wise (IW) split.
+# `kind` tells records of a split which protocol it is (eval grasp reports IW / OW from it).
 name: clutter-v1
 version: 1
 seed: 20261216
@@ -19,6 +20,6 @@ preset:
   fovy_deg: 50.0
 splits:
   train: {scenes: [0, 360], views: [t, o1]}
-  test_iw: {scenes: [0, 360], views: [o2]}
+  test_iw: {scenes: [0, 360], views: [o2], kind: image}
   val: {scenes: [360, 400], views: [t, o1, o2]}
-  test: {scenes: [400, 480], views: [t, o1, o2]}
+  test: {scenes: [400, 480], views: [t, o1, o2], kind: object}

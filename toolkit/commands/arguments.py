@@ -83,3 +83,13 @@ def run_directory(args: Any, config: dict[str, Any]) -> Path:
     stamp = dt.datetime.now(dt.timezone.utc).strftime("%Y%m%d-%H%M%S")
     config["name"] = args.name or config.get("name") or f"{config['model']['name']}-{stamp}"
     return Path(args.runs_dir) / config["name"]
+
+
+def zoo_default(value: str | None, name: str) -> str | None:
+    """A model option's value: as given; ``none`` for no model; absent, ``zoo:NAME`` when the
+    zoo has `name` (`semgrasp zoo list`), else None."""
+    from semgrasp.models.pretrained import has_model
+
+    if value is not None:
+        return None if value == "none" else value
+    return f"zoo:{name}" if has_model(name) else None

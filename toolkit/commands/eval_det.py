@@ -65,9 +65,7 @@ def run(args: argparse.Namespace) -> int:
         "includes": "resize to the input size, network, NMS, boxes back to image pixels",
     }
     out = (
-        Path(args.out)
-        if args.out
-        else record_dir(args.checkpoint) / f"eval-det-{args.split}.json"
+        Path(args.out) if args.out else record_dir(args.checkpoint) / f"eval-det-{args.split}.json"
     )
     record = make_record(
         "eval.det",

@@ -50,7 +50,13 @@ def folds_for(args: argparse.Namespace, fmt: str) -> tuple[list, dict]:
             "split": splits.split_file_kind(args.split_file),
         }
     if fmt == "clutter" and args.split not in ("image", "object"):
-        return [([], ClutterSource(args.data, args.split).stems)], {"split_list": args.split}
+        from semgrasp.sim.benchmark import split_kind
+
+        how = {"split_list": args.split}
+        kind = split_kind(args.data, args.split)  # a benchmark's image- / object-wise test
+        return [([], ClutterSource(args.data, args.split).stems)], how | (
+            {"split": kind} if kind else {}
+        )
     if args.split not in ("image", "object"):
         raise SemgraspError(f"--split {args.split!r}: image or object for Cornell data")
     if fmt == "clutter":
@@ -148,9 +154,7 @@ def run(args: argparse.Namespace) -> int:
         accuracy_std=float(np.nanstd(accuracies)),
     )
     out = (
-        Path(args.out)
-        if args.out
-        else record_dir(checkpoints[0]) / f"eval-grasp-{args.split}.json"
+        Path(args.out) if args.out else record_dir(checkpoints[0]) / f"eval-grasp-{args.split}.json"
     )
     write_record(out, record)
     if record["same_checkpoint_all_folds"]:

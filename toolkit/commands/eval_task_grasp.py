@@ -9,21 +9,35 @@ from pathlib import Path
 def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--data", required=True, help="clutter folder (semgrasp synth)")
     parser.add_argument("--split", default="val", help="ImageSets/Segmentation/<split>.txt")
-    parser.add_argument("--grasp", required=True, help="GR-ConvNet checkpoint (mask_mode none)")
-    parser.add_argument("--seg", help="segmentation checkpoint (rows with a predicted mask)")
+    parser.add_argument(
+        "--grasp", help="GR-ConvNet checkpoint (mask_mode none; default zoo:grconvnet)"
+    )
+    parser.add_argument(
+        "--seg",
+        help="segmentation checkpoint (rows with a predicted mask; default "
+        "zoo:improved-deeplabv3plus). Each model option takes `none` to drop its rows; "
+        "absent, it is the zoo's model where the zoo has one",
+    )
     parser.add_argument(
         "--blank-grasp",
         help="checkpoint trained with --mask-mode blank: an extra 'blank-trained' row (the "
-        "'blank' rows feed the --grasp network, as the paper feeds a plain GR-ConvNet)",
+        "'blank' rows feed the --grasp network, as the paper feeds a plain GR-ConvNet); "
+        "default zoo:grconvnet-blank",
     )
-    parser.add_argument("--channel-grasp", help="checkpoint trained with --mask-mode channel")
+    parser.add_argument(
+        "--channel-grasp",
+        help="checkpoint trained with --mask-mode channel (default zoo:grconvnet-channel)",
+    )
     parser.add_argument(
         "--rem",
         help="multi-task REM checkpoint (train grasp --model rem_multitask): a row where the "
-        "grasps' predicted object class selects the target, no segmenter",
+        "grasps' predicted object class selects the target, no segmenter (default "
+        "zoo:rem-multitask)",
     )
     parser.add_argument(
-        "--det", help="detector checkpoint (semgrasp train det): SSD-GRCNN and YOLO–GG rows"
+        "--det",
+        help="detector checkpoint (semgrasp train det): SSD-GRCNN and YOLO–GG rows (default "
+        "zoo:ssdlite)",
     )
     parser.add_argument(
         "--yolo-gg-grasp",
@@ -57,17 +71,31 @@ SSD_GRCNN = "SSD-GRCNN (detector box)"
 YOLO_GG = "YOLO–GG (detector centre + grasp maps, 2 threads)"
 YOLO_GG_SERIAL = "YOLO–GG, the two networks one after the other (latency reference)"
 REM_ROW = "multi-task REM (grasp class = target)"
+BOX_OF_MASK = "GR-ConvNet on the box of the predicted mask"
 
 
 def run(args: argparse.Namespace) -> int:
     from semgrasp.atomic import atomic_write_text
     from semgrasp.checkpoint import record_dir
+    from semgrasp.commands.arguments import zoo_default
     from semgrasp.datasets.grasp_dataset import ClutterSource
     from semgrasp.errors import SemgraspError
     from semgrasp.eval.task_grasp import evaluate_task_grasp
     from semgrasp.records import write_record
+    from semgrasp.sim.grasp_methods import box_crop_method
     from semgrasp.task_grasp_pipeline import GraspNet, TaskGraspPipeline, load_segmenter
 
+    for option, name in (
+        ("grasp", "grconvnet"),
+        ("seg", "improved-deeplabv3plus"),
+        ("blank_grasp", "grconvnet-blank"),
+        ("channel_grasp", "grconvnet-channel"),
+        ("rem", "rem-multitask"),
+        ("det", "ssdlite"),
+    ):
+        setattr(args, option, zoo_default(getattr(args, option), name))
+    if not args.grasp:
+        raise SemgraspError("--grasp: give a GR-ConvNet checkpoint (the zoo has none)")
     source = ClutterSource(args.data, args.split)
     alone = TaskGraspPipeline(None, GraspNet.from_checkpoint(args.grasp, args.device), "none")
     # "blank": the paper's structure, the plain network on the blanked image; "blank-trained":
@@ -94,6 +122,10 @@ def run(args: argparse.Namespace) -> int:
             s.image, s.depth, t, box=b
         ),
     }
+    if segmenter is not None:
+        segmenting = TaskGraspPipeline(segmenter, alone.grasp_net, "blank", class_names=classes)
+        own_box = box_crop_method(segmenting, alone.grasp_net).pipeline
+        methods[BOX_OF_MASK] = lambda s, t, m, b: own_box.predict(s.image, s.depth, t)
     for mode, (net, mask_mode) in pipelines.items():
         oracle = TaskGraspPipeline(None, net, mask_mode)
         if segmenter is not None:

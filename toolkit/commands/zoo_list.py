@@ -33,9 +33,7 @@ def run(args: argparse.Namespace) -> int:
         table.add_column(column)
     for e in entries:
         data = " ".join(str(v) for v in e.data.values())
-        table.add_row(
-            e.name, e.task, e.builder, f"{e.bytes / 1e6:.1f}", data, headline(e.records)
-        )
+        table.add_row(e.name, e.task, e.builder, f"{e.bytes / 1e6:.1f}", data, headline(e.records))
     Console().print(table)
     return 0
 

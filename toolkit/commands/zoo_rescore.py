@@ -59,7 +59,9 @@ def run(args: argparse.Namespace) -> int:
             continue
         if key not in entry.records:
             failed += 1
-            print(f"FAILED  {entry.name}: no record for {key} (records: {', '.join(entry.records)})")
+            print(
+                f"FAILED  {entry.name}: no record for {key} (records: {', '.join(entry.records)})"
+            )
             continue
         problems = differences(measured, entry.records[key])
         failed += bool(problems)

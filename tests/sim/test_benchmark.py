@@ -1,0 +1,78 @@
+"""Named benchmarks: clutter-v1's definition, its splits, slices that are byte-identical."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from semgrasp.errors import DataError, SemgraspError
+from semgrasp.sim.benchmark import benchmark_names, load_benchmark
+
+
+def test_clutter_v1_is_shipped_with_disjoint_scene_splits():
+    assert "clutter-v1" in benchmark_names()
+    bench = load_benchmark("clutter-v1")
+    assert bench.version == 1 and bench.preset.size == (160, 120)
+    assert bench.preset.layout.split(",") == ["dense", "stacked", "dense", "discrete"]
+    train, val, test = (set(bench.splits[s].scenes()) for s in ("train", "val", "test"))
+    assert not (train & val or train & test or val & test)
+    # the image-wise split: the training scenes' third view, never a training image
+    iw = bench.splits["test_iw"]
+    assert set(iw.scenes()) == train and not set(iw.views) & set(bench.splits["train"].views)
+    stems = [f"clutter-v1_{s:05d}_{v}" for s in (0, 359, 360, 400) for v in ("t", "o1", "o2")]
+    sets = bench.image_sets(stems)
+    assert sets["train"] == [
+        "clutter-v1_00000_o1",
+        "clutter-v1_00000_t",
+        "clutter-v1_00359_o1",
+        "clutter-v1_00359_t",
+    ]
+    assert sets["test_iw"] == ["clutter-v1_00000_o2", "clutter-v1_00359_o2"]
+    assert sets["val"] == [f"clutter-v1_00360_{v}" for v in ("o1", "o2", "t")]
+    assert sets["test"] == [f"clutter-v1_00400_{v}" for v in ("o1", "o2", "t")]
+
+
+def test_unknown_and_broken_definitions_are_clear_errors(tmp_path):
+    with pytest.raises(SemgraspError, match="unknown benchmark 'nope'.*clutter-v1"):
+        load_benchmark("nope")
+    broken = tmp_path / "b.yaml"
+    broken.write_text("name: b\nversion: 1\nseed: 0\npreset: {layout: dense}\nsplits: {}\n")
+    with pytest.raises(DataError, match="not a benchmark definition"):
+        load_benchmark(broken)
+
+
+@pytest.mark.sim
+@pytest.mark.slow
+def test_a_slice_is_byte_identical_to_the_same_scenes_of_a_larger_run(tmp_path):
+    from semgrasp.cli import main
+
+    small, large = tmp_path / "small", tmp_path / "large"
+    assert (
+        main(
+            ["synth", "--benchmark", "clutter-v1", str(small), "--splits", "test"]
+            + ["--limit", "1", "--quiet"]
+        )
+        == 0
+    )
+    assert (
+        main(
+            ["synth", "--benchmark", "clutter-v1", str(large), "--splits", "val,test"]
+            + ["--limit", "2", "--workers", "2", "--quiet"]
+        )
+        == 0
+    )
+    for view in ("t", "o1", "o2"):
+        for folder, ext in (("JPEGImages", "jpg"), ("SegmentationClass", "png"), ("depth", "tiff")):
+            name = f"{folder}/clutter-v1_00400_{view}.{ext}"
+            assert (small / name).read_bytes() == (large / name).read_bytes(), name
+    lists = small / "ImageSets" / "Segmentation"
+    assert (lists / "test.txt").read_text().split() == [
+        f"clutter-v1_00400_{v}" for v in ("o1", "o2", "t")
+    ]
+    record = json.loads((small / "synth.json").read_text())
+    assert record["benchmark"]["name"] == "clutter-v1" and record["limit"] == 1
+    assert json.loads((small / "benchmark.json").read_text())["version"] == 1
+    # the benchmark fixes what it is: no other preset options
+    code = main(["synth", "--benchmark", "clutter-v1", str(tmp_path / "x"), "--validate-grasps"])
+    assert code == 1 and not (tmp_path / "x").exists()
