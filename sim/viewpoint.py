@@ -74,6 +74,26 @@ def binarise(semantic: np.ndarray) -> np.ndarray:
     return (semantic != 0) & (semantic != IGNORE_LABEL)
 
 
+def drop_small_regions(semantic: np.ndarray, min_pixels: int) -> np.ndarray:
+    """`semantic` with every 8-connected region of object pixels smaller than `min_pixels`
+    set to background (0): a segmenter's specks, which the paper's rule would otherwise
+    chase to the border one by one. Not part of the paper's strategy (``min_pixels`` 0)."""
+    import cv2
+
+    semantic = np.asarray(semantic)
+    if min_pixels <= 0:
+        return semantic
+    mask = binarise(semantic)
+    count, labels, stats, _ = cv2.connectedComponentsWithStats(mask.astype(np.uint8), 8)
+    small = np.flatnonzero(stats[:, cv2.CC_STAT_AREA] < min_pixels)
+    small = small[small > 0]
+    if not small.size:
+        return semantic
+    cleaned = semantic.copy()
+    cleaned[np.isin(labels, small)] = 0
+    return cleaned
+
+
 def border_coordinates(height: int, width: int) -> np.ndarray:
     """(2(h + w), 2) pixel coordinates (x, y) of the border vector's entries, in its order:
     top row left→right, right column top→bottom, bottom row right→left, left column

@@ -38,7 +38,7 @@ from typing import Any
 import numpy as np
 
 from semgrasp.sim.robot import home_pose
-from semgrasp.sim.viewpoint import ViewpointMove, binarise, plan_move
+from semgrasp.sim.viewpoint import ViewpointMove, binarise, drop_small_regions, plan_move
 
 ARROW_COLOURS = {"border": (230, 30, 30), "centring": (30, 90, 240), "final": (30, 180, 60)}
 
@@ -57,6 +57,7 @@ class ViewpointSettings:
     step: float = 0.03
     max_steps: int = 25
     tolerance_px: float | None = None
+    min_region_px: int = 0  # > 0: ignore segmented regions smaller than this (not the paper's)
 
 
 def view_coverage(segmentation: np.ndarray, count: int) -> tuple[list[int], list[int]]:
@@ -154,6 +155,7 @@ def viewpoint_trial(
     observation = robot.observe()
     for step in range(settings.max_steps + 1):
         semantic = observation.semantic if segment is None else segment(observation.rgb)
+        semantic = drop_small_regions(semantic, settings.min_region_px)
         move = plan_move(semantic, tolerance)
         phases.append(move.phase)
         views.append((observation.rgb, move))

@@ -123,13 +123,23 @@ def run(args: argparse.Namespace) -> int:
                 "legacy_gt_crop": bool(net.view.legacy_gt_crop),
                 **{
                     key: result[key]
-                    for key in ("accuracy", "n", "correct", "mean_best_iou", "latency")
+                    for key in (
+                        "accuracy",
+                        "n",
+                        "correct",
+                        "mean_best_iou",
+                        "opening_error_mean",
+                        "opening_ratio_median",
+                        "latency",
+                    )
                 },
                 "per_image": {str(k2): v for k2, v in result["per_image"].items()},
             }
         )
         print(
             f"fold {k}: {result['accuracy']:.4f} ({result['correct']}/{result['n']})  "
+            f"opening error {result['opening_error_mean']:.3f} "
+            f"(median ratio {result['opening_ratio_median']:.2f})  "
             f"network {result['latency']['network']['median_ms']:.1f} ms  "
             f"end-to-end {result['latency']['end_to_end']['median_ms']:.1f} ms"
         )

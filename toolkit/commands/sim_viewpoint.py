@@ -19,6 +19,14 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--segmenter-size", type=int, default=None, help="its input size (default: its own)"
     )
+    parser.add_argument(
+        "--min-region",
+        type=int,
+        default=0,
+        metavar="PX",
+        help="ignore segmented regions smaller than PX pixels (default 0: the paper's rule, "
+        "every object pixel counts)",
+    )
     parser.add_argument("--max-steps", type=int, default=25, help="moves per trial (default 25)")
     parser.add_argument("--step", type=float, default=0.03, help="metres per move (default 0.03)")
     parser.add_argument(
@@ -53,8 +61,14 @@ def run(args: argparse.Namespace) -> int:
     shard, size = check_run_options(args)
     if args.max_steps < 1 or args.step <= 0:
         raise SemgraspError("--max-steps: at least 1; --step: positive")
+    if args.min_region < 0:
+        raise SemgraspError("--min-region: pixels, at least 0")
     settings = ViewpointSettings(
-        size=size, step=args.step, max_steps=args.max_steps, tolerance_px=args.tolerance
+        size=size,
+        step=args.step,
+        max_steps=args.max_steps,
+        tolerance_px=args.tolerance,
+        min_region_px=args.min_region,
     )
     with progress_bar("sim viewpoint", quiet=args.quiet) as progress:
         record, figures = run_viewpoint_trials(
