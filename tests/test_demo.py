@@ -62,3 +62,14 @@ def test_tiny_demo_runs_end_to_end(tmp_path, capsys):
     for name in ("eval-grasp-image.json", "eval-task-grasp.json", "sim-viewpoint.json"):
         assert json.loads((runs / name).read_text())["kind"]
     assert any((out / "report").iterdir())
+    # the evaluation and simulation stages ran with the zoo's models
+    sim = json.loads((runs / "sim-grasp-mask-grcnn.json").read_text())
+    assert sim["method_options"] == {
+        "segmenter": "zoo:improved-deeplabv3plus",
+        "grasp_net": "zoo:grconvnet-blank",
+    }
+    task = json.loads((runs / "eval-task-grasp.json").read_text())
+    assert task["checkpoints"]["grasp"] == "zoo:grconvnet"
+    # and training from scratch and fine-tuning from the zoo both ran
+    finetuned = runs / "grconvnet-finetuned" / "config.yaml"
+    assert "init: zoo:grconvnet" in finetuned.read_text()

@@ -9,6 +9,7 @@ sys.path.insert(0, str(Path(__file__).parent / "models"))
 from grasp_scenes import make_scene  # noqa: E402
 
 from semgrasp.engine import Engine  # noqa: E402
+from semgrasp.errors import SemgraspError  # noqa: E402
 from semgrasp.grasp_task import GraspTask, grasp_config  # noqa: E402
 from semgrasp.task_grasp_pipeline import GraspNet  # noqa: E402
 
@@ -38,6 +39,49 @@ def test_legacy_crop_is_recorded_in_metrics_and_checkpoint(tmp_path):
     net = GraspNet.from_checkpoint(tmp_path / "run" / "checkpoints" / "last.pt")
     assert net.legacy_gt_crop and net.view.size == 64
     assert net.model(torch.zeros(1, 4, 64, 64)).shape == (1, 4, 64, 64)
+
+
+class _Targets:
+    def __init__(self, maps):
+        self.maps = maps
+
+
+def test_positive_weight_and_grasp_pixel_width_loss():
+    """Quality positives count `quality_positive_weight` times; with ``width_loss_pixels:
+    grasp`` the width map's loss ignores every pixel outside the drawn grasps."""
+    maps = torch.zeros(1, 4, 8, 8)
+    maps[0, 0, 2:4, 2:4] = 1.0  # 4 positive pixels of 64
+    maps[0, 3, 2:4, 2:4] = 0.5  # their width
+    outputs = torch.zeros(1, 4, 8, 8)
+    outputs[0, 3] = 0.5  # right on the grasp pixels, wrong (0.5 for 0) everywhere else
+
+    def loss(*extra):
+        cfg = config(1, *extra)
+        task = GraspTask(cfg, train_source=[make_scene(0)], val_source=None)
+        return float(task.loss(outputs, _Targets(maps)))
+
+    missed, wide = 0.5, 0.5 * 0.5**2  # smooth L1 of errors 1 (quality) and 0.5 (width)
+    plain = loss()
+    assert plain == pytest.approx(4 * missed / 64 + 60 * wide / 64)  # quality + width
+    weighted = loss("quality_positive_weight=10")
+    assert weighted == pytest.approx(40 * missed / 64 + 60 * wide / 64)
+    assert loss("width_loss_pixels=grasp") == pytest.approx(4 * missed / 64)
+    with pytest.raises(SemgraspError, match="width_loss_pixels"):
+        loss("width_loss_pixels=some")
+
+
+def test_width_scale_and_mask_centre_travel_with_the_checkpoint(tmp_path):
+    cfg = config(1, "data.width_scale=40", "data.mask_mode=blank", "data.centre_on_mask=true")
+    cfg["data"]["crop_size"] = 32
+    task = GraspTask(cfg, train_source=[make_scene(i) for i in range(8)], val_source=None)
+    Engine(cfg, task, tmp_path / "run").fit()
+    net = GraspNet.from_checkpoint(tmp_path / "run" / "checkpoints" / "last.pt")
+    assert net.view.width_scale == 40.0 and net.view.centre_on_mask
+    mask = torch.zeros(64, 64, dtype=torch.bool).numpy()
+    mask[40:50, 10:20] = True
+    matrix = net.view.matrix((64, 64), mask=mask)
+    centre = matrix @ [14.5, 44.5, 1.0]  # the mask's centroid lands at the view's centre
+    assert centre[:2] == pytest.approx([31.5, 31.5])
 
 
 @pytest.mark.slow
