@@ -173,6 +173,15 @@ def resolve_checkpoint(path: str | os.PathLike[str]) -> Path:
     return Path(text)
 
 
+def load_model(name: str, map_location: Any = "cpu"):
+    """Zoo model `name` built, its weights loaded (float32, eval mode): ``(model, checkpoint)``.
+    For a whole pipeline use ``GraspNet.from_checkpoint("zoo:NAME")``, ``load_segmenter(…)``
+    or ``Detector.from_checkpoint(…)``, which take ``zoo:NAME`` like a path."""
+    from semgrasp.checkpoint import model_from_checkpoint
+
+    return model_from_checkpoint(f"{ZOO_PREFIX}{name}", map_location)
+
+
 def pack_checkpoint(checkpoint: Mapping[str, Any], *, half: bool = True) -> dict[str, Any]:
     """A slim copy of a training checkpoint for shipping: the fields a model needs to load
     and describe itself, floating-point weights as float16 when `half`."""

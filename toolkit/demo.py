@@ -195,6 +195,11 @@ def demo_steps(out: Path, profile: DemoProfile, seed: int = 0) -> list[DemoStep]
         )
     steps += [
         DemoStep(
+            "score zoo:ssdlite (the SSD-GRCNN / YOLO–GG detector) on clutter-v1 test",
+            ["eval", "det", "--checkpoint", "zoo:ssdlite", "--data", str(bench), "--split", "test"]
+            + ["--out", str(runs / "eval-det-ssdlite.json")],
+        ),
+        DemoStep(
             "task-oriented grasping in clutter (the zoo's models)",
             ["eval", "task-grasp", "--data", str(bench), "--split", "test"]
             + ["--out", str(runs / "eval-task-grasp.json")],

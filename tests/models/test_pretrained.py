@@ -13,6 +13,7 @@ from semgrasp.models import build_model
 from semgrasp.models.pretrained import (
     DEFAULT_ZOO,
     add_to_zoo,
+    load_model,
     verify_zoo,
     zoo_entries,
     zoo_entry,
@@ -53,6 +54,7 @@ def test_packed_weights_are_half_precision_and_load_as_the_model(zoo):
     assert "optimizer" not in checkpoint  # slim: no training state
     assert checkpoint["state_dict"]["encoder.0.0.weight"].dtype == torch.float16
     rebuilt, _ = model_from_checkpoint("zoo:tiny")
+    assert type(load_model("tiny")[0]) is type(rebuilt)
     assert rebuilt.encoder[0][0].weight.dtype == torch.float32
     x = torch.randn(1, 4, 32, 32)
     with torch.no_grad():
