@@ -3,7 +3,7 @@
 # Resumable: a finished run is skipped, an interrupted one continues with --resume.
 #   bash scripts/train-zoo.sh [DATA] [RUNS] [QUEUE]
 # DATA: the benchmark folder (made here if absent), RUNS: the runs folder, QUEUE: one of
-# seg-improved, seg-baseline, a, b (run side by side on a 2-core machine, one thread each), or
+# seg-improved, seg-baseline, a, b, c (run side by side on a 2-core machine, one thread each), or
 # all (one after the other).
 set -euo pipefail
 DATA=${1:-data/clutter-v1}
@@ -41,6 +41,8 @@ queue_b() {
   train grasp grconvnet-channel --recipe zoo-mask --mask-mode channel data.inputs=rgbd-mask
   train det ssdlite --recipe zoo
   train grasp rem-multitask --recipe rem-zoo --model rem_multitask
+}
+queue_c() {
   train grasp rem --recipe rem-zoo
 }
 case $QUEUE in
@@ -48,6 +50,7 @@ case $QUEUE in
   seg-baseline) seg_baseline ;;
   a) queue_a ;;
   b) queue_b ;;
-  all) seg_improved; seg_baseline; queue_a; queue_b ;;
-  *) echo "QUEUE: seg-improved, seg-baseline, a, b or all" >&2; exit 2 ;;
+  c) queue_c ;;
+  all) seg_improved; seg_baseline; queue_a; queue_b; queue_c ;;
+  *) echo "QUEUE: seg-improved, seg-baseline, a, b, c or all" >&2; exit 2 ;;
 esac

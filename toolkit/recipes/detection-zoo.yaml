@@ -7,7 +7,7 @@ data:
   vflip: true
 train:
   phases:
-    - {epochs: 10, batch_size: 4, freeze: []}
+    - {epochs: 24, batch_size: 4, freeze: []}
   optimizer: {name: adamw, lr: 0.002, weight_decay: 0.0001}
   schedule: {name: cosine, min_lr: 0.00002}
   amp: true
