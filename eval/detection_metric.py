@@ -79,7 +79,8 @@ class DetectionMetric:
     """COCO mAP and YOLO–GG's counts over a split (module docstring).
 
     `class_names[0]` is the background; ids 1..N are the classes. At most `max_detections`
-    detections (the strongest) and `max_objects` ground-truth boxes are kept per image.
+    detections (the strongest) per image *and class* — COCOeval's ``maxDets``, which it applies
+    per image and category — and `max_objects` ground-truth boxes are kept per image.
     """
 
     def __init__(
@@ -96,7 +97,9 @@ class DetectionMetric:
         self.score_threshold = float(score_threshold)
         self.iou_threshold = float(iou_threshold)
         # columns: x, y, w, h, score, class id (0 = empty slot) / x, y, w, h, class id
-        self.detections = np.zeros((num_images, max_detections, 6))
+        self.max_detections = int(max_detections)
+        slots = self.max_detections * max(len(self.class_names) - 1, 1)
+        self.detections = np.zeros((num_images, slots, 6))
         self.objects = np.zeros((num_images, max_objects, 5))
         self.seen = np.zeros(num_images, np.int64)
 
@@ -116,7 +119,12 @@ class DetectionMetric:
             raise ValueError(f"image {image}: more than {self.objects.shape[1]} objects")
         if np.any(labels < 1) or np.any(gt_labels < 1):
             raise ValueError(f"image {image}: class ids must be ≥ 1 (0 is the background)")
-        order = np.argsort(-scores, kind="stable")[: self.detections.shape[1]]
+        order = np.argsort(-scores, kind="stable")
+        rank = np.zeros(len(order), np.int64)  # each detection's rank within its class
+        for label in np.unique(labels):
+            members = order[labels[order] == label]
+            rank[members] = np.arange(len(members))
+        order = order[rank[order] < self.max_detections][: self.detections.shape[1]]
         self.detections[image] = 0.0
         self.objects[image] = 0.0
         self.detections[image, : len(order)] = np.column_stack(

@@ -4,7 +4,9 @@ A predicted grasp is correct for an image when, for at least one ground-truth re
 image, both hold:
 
 * the angle differs by **less than** `angle_threshold_deg` (30°) modulo 180°
-  (``semgrasp.geometry.angle_diff``: +89° vs −89° is 2°);
+  (``semgrasp.geometry.angle_diff``: +89° vs −89° is 2°); exactly 30° apart fails — a
+  difference within 1e-9 rad of the threshold is taken as on it, since floating point puts
+  an exact 30° one ulp either side (the IoU and overlap thresholds likewise, within 1e-9);
 * the exact polygon IoU is **greater than** `iou_threshold` (0.25), computed on the full
   rectangles even where they leave the image (``semgrasp.geometry.grasp_iou``).
 
@@ -36,6 +38,7 @@ from semgrasp.errors import DataError
 from semgrasp.geometry import angle_diff, grasp_array, grasp_iou, grasp_overlap_over_a
 
 RULES = ("iou", "cornell")
+BOUNDARY = 1e-9  # radians / IoU: closer than this to a threshold counts as on it
 
 
 class RectangleMetric:
@@ -99,14 +102,17 @@ class RectangleMetric:
         pred = pred[: self.top_k]
         correct, best = False, 0.0
         if len(pred):
-            angle_ok = angle_diff(pred[:, None, 2], gt[None, :, 2]) < math.radians(
-                self.angle_threshold_deg
+            # Strict at the thresholds: a value within `BOUNDARY` of one is floating-point noise
+            # of a value *at* it (30° apart computes one ulp below π/6), so it fails.
+            angle_ok = angle_diff(pred[:, None, 2], gt[None, :, 2]) < (
+                math.radians(self.angle_threshold_deg) - BOUNDARY
             )
             iou = grasp_iou(pred, gt)
             if self.rule == "iou":
-                hit = angle_ok & (iou > self.iou_threshold)
+                hit = angle_ok & (iou > self.iou_threshold + BOUNDARY)
             else:
-                hit = angle_ok & (grasp_overlap_over_a(pred, gt) > self.overlap_threshold)
+                overlap = grasp_overlap_over_a(pred, gt)
+                hit = angle_ok & (overlap > self.overlap_threshold + BOUNDARY)
             correct = bool(hit.any())
             best = float(np.where(angle_ok, iou, 0.0).max())
             nearest = int(np.argmin(np.hypot(*(gt[:, :2] - pred[0, :2]).T)))

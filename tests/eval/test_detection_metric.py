@@ -82,3 +82,51 @@ def test_no_detections_scores_zero_and_bad_class_ids_are_refused():
     assert result["map"] == 0.0 and result["omissions"] == 2 and result["recall"] == 0.0
     with pytest.raises(ValueError, match="class ids"):
         metric.update(1, *GT[1][:1], np.ones(1), np.array([0]), *GT[1])
+
+
+def test_max_detections_apply_per_image_and_class_as_in_cocoeval():
+    """One image, one pen box; 100 cup detections scored 0.9 elsewhere (cups exist in another
+    image) and the exact pen box at 0.5: COCOeval's maxDets=100 is per image and category, so
+    pen AP is 1.0. Checked against pycocotools directly."""
+    import contextlib
+    import io
+
+    from pycocotools.coco import COCO
+    from pycocotools.cocoeval import COCOeval
+
+    rng = np.random.default_rng(0)
+    cup_boxes = np.column_stack([rng.uniform(100, 300, (100, 2)), np.full((100, 2), 10.0)])
+    pen = np.array([[10.0, 10.0, 20.0, 5.0]])
+    cup = np.array([[50.0, 50.0, 10.0, 10.0]])
+    metric = DetectionMetric(2, CLASSES)
+    boxes = np.concatenate([cup_boxes, pen])
+    scores = np.concatenate([np.full(100, 0.9), [0.5]])
+    labels = np.concatenate([np.ones(100, int), [2]])
+    metric.update(0, boxes, scores, labels, pen, np.array([2]))
+    metric.update(1, cup, np.ones(1), np.array([1]), cup, np.array([1]))
+    ours = metric.coco_scores()
+    assert ours["ap50_per_class"]["pen"] == pytest.approx(1.0)
+
+    truth = COCO()
+    truth.dataset = {
+        "images": [{"id": 0}, {"id": 1}],
+        "annotations": [
+            {"id": 1, "image_id": 0, "category_id": 2, "bbox": pen[0].tolist(), "area": 100.0,
+             "iscrowd": 0},
+            {"id": 2, "image_id": 1, "category_id": 1, "bbox": cup[0].tolist(), "area": 100.0,
+             "iscrowd": 0},
+        ],
+        "categories": [{"id": 1, "name": "cup"}, {"id": 2, "name": "pen"}],
+    }  # fmt: skip
+    results = [
+        {"image_id": 0, "category_id": int(c), "bbox": b.tolist(), "score": float(s)}
+        for b, s, c in zip(boxes, scores, labels, strict=True)
+    ] + [{"image_id": 1, "category_id": 1, "bbox": cup[0].tolist(), "score": 1.0}]
+    with contextlib.redirect_stdout(io.StringIO()):
+        truth.createIndex()
+        evaluation = COCOeval(truth, truth.loadRes(results), iouType="bbox")
+        evaluation.evaluate()
+        evaluation.accumulate()
+        evaluation.summarize()
+    assert ours["map"] == pytest.approx(evaluation.stats[0])
+    assert ours["map50"] == pytest.approx(evaluation.stats[1])

@@ -36,6 +36,32 @@ def test_angle_threshold_is_strict_and_wraps():
     # the reference code's abs(a - b) % pi would call +89 vs -89 178 degrees and reject it
 
 
+def test_exactly_30_degrees_apart_fails_for_every_integer_angle():
+    """The issue's case, gt (100, 100, 0, 60, 30) against a prediction 30° off, and all 360
+    integer-degree pairs exactly 30° apart (floating point puts some one ulp below 30°)."""
+    metric = RectangleMetric()
+    gt = np.array([[100.0, 100.0, 0.0, 60.0, 30.0]])
+    assert (
+        metric.update(np.array([[100.0, 100.0, math.radians(30), 60.0, 30.0]]), None, gt) is False
+    )
+    for degrees in range(360):
+        gt = np.array([[100.0, 100.0, math.radians(degrees), 60.0, 30.0]])
+        wrong = np.array([[100.0, 100.0, math.radians(degrees + 30), 60.0, 30.0]])
+        right = np.array([[100.0, 100.0, math.radians(degrees + 29.9), 60.0, 30.0]])
+        assert metric.update(wrong, None, gt) is False, degrees
+        assert metric.update(right, None, gt) is True, degrees
+
+
+def test_opening_error_is_against_the_nearest_ground_truth():
+    metric = RectangleMetric()
+    gts = np.array([[50.0, 50.0, 0.0, 20.0, 4.0], [90.0, 50.0, 0.0, 40.0, 4.0]])
+    metric.update(np.array([[52.0, 50.0, 0.0, 10.0, 2.0]]), None, gts)  # half the near one
+    metric.update(np.array([[88.0, 50.0, 0.0, 60.0, 2.0]]), None, gts)  # 1.5 × the far one
+    result = metric.compute()
+    assert result["opening_error_mean"] == pytest.approx(0.5)
+    assert result["opening_ratio_median"] == pytest.approx(1.0)
+
+
 def test_top_k_and_scores_order_the_predictions():
     good, bad = grasp(), grasp(cx=200.0)
     pred = np.concatenate([bad, good])
