@@ -52,4 +52,10 @@ def run(args: argparse.Namespace) -> int:
     )
     if args.json:
         write_record(args.json, make_record("check", **report.to_json()))
+    if not report.items:
+        console.print(
+            f"[red]error[/] {report.dataset}: no {report.format} items found — nothing was "
+            "checked (is it the dataset's root folder, and the right --format?)"
+        )
+        return 1
     return 1 if report.errors else 0

@@ -143,6 +143,11 @@ def run(args: argparse.Namespace) -> int:
             f"network {result['latency']['network']['median_ms']:.1f} ms  "
             f"end-to-end {result['latency']['end_to_end']['median_ms']:.1f} ms"
         )
+    if not any(r["n"] for r in results):
+        raise SemgraspError(
+            f"{args.data}: no image of the split has a usable grasp: nothing to score "
+            "(does the data carry grasps: semgrasp stats?)"
+        )
     accuracies = np.array([r["accuracy"] for r in results], dtype=np.float64)
     legacy = any(r["legacy_gt_crop"] for r in results)
     record = make_record(

@@ -21,8 +21,16 @@ def run(args: argparse.Namespace) -> int:
     from semgrasp.eval.leaderboard import build_leaderboard, collect_records
     from semgrasp.eval.report_writer import write_report
 
+    from semgrasp.errors import SemgraspError
+
     records, skipped = collect_records(args.runs)
     board = build_leaderboard(records, skipped)
+    if not board.used:
+        reasons = "".join(f"\n  skipped {label}: {reason}" for label, reason in board.skipped)
+        raise SemgraspError(
+            f"no result records under {' '.join(args.runs)}: nothing to report (records are "
+            f"the JSON files eval, bench and sim commands write){reasons}"
+        )
     written = write_report(board, args.out, title=args.title, plots=not args.no_plots)
     for table in board.tables:
         if table.rows:
