@@ -69,6 +69,8 @@ class CheckReport:
 def detect_format(path: str | os.PathLike[str]) -> str:
     """Guess the format of a dataset path: voc, coco or labelme (else an error)."""
     root = Path(path)
+    if not root.exists():
+        raise SemgraspError(f"{root}: no such file or folder")
     if root.is_file() and root.suffix.lower() == ".json":
         return "coco"
     if (root / "SegmentationClass").is_dir():

@@ -32,9 +32,16 @@ class Distributed:
 
 def pick_device(requested: str, local_rank: int = 0) -> torch.device:
     """``auto`` → the local CUDA device when there is one, else the CPU."""
+    from semgrasp.errors import SemgraspError
+
     if requested == "auto":
         requested = "cuda" if torch.cuda.is_available() else "cpu"
-    device = torch.device(requested)
+    try:
+        device = torch.device(requested)
+    except RuntimeError:
+        raise SemgraspError(f"--device {requested!r}: not a device (auto, cpu, cuda, cuda:1 …)")
+    if device.type == "cuda" and not torch.cuda.is_available():
+        raise SemgraspError(f"--device {requested}: no CUDA GPU here; use --device cpu or auto")
     if device.type == "cuda" and device.index is None:
         device = torch.device("cuda", local_rank)
     return device

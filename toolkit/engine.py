@@ -243,9 +243,6 @@ class Engine:
                 f"{self.paths.root}: a run is already there; pass --resume to continue it, "
                 "or another --name"
             )
-        if not resume and self.dist.is_main:
-            self._start_run_dir()
-        barrier(self.dist)
         seed_everything(seed)
         model = self.task.build_model().to(self.device)
         optimizer = _build_optimizer(model, self.train_config["optimizer"])
@@ -258,6 +255,10 @@ class Engine:
 
         train_set = self.task.train_dataset()
         val_set = self.task.val_dataset()
+        # the run folder only once the model and data are known to work: a mistake leaves none
+        if not resume and self.dist.is_main:
+            self._start_run_dir()
+        barrier(self.dist)
         last_line: dict[str, Any] = {}
         wrapped: nn.Module = model
         current_phase = None

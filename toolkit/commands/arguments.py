@@ -93,3 +93,25 @@ def zoo_default(value: str | None, name: str) -> str | None:
     if value is not None:
         return None if value == "none" else value
     return f"zoo:{name}" if has_model(name) else None
+
+
+def check_model_for(config: dict[str, Any], task: str, command: str) -> None:
+    """Refuse, before anything is written, a ``model.name`` that is not registered or is not a
+    `task` model, and a ``data.root`` that does not exist."""
+    from semgrasp.models.registry import list_models, model_info
+
+    name = config["model"]["name"]
+    fitting = list_models(task)
+    try:
+        info = model_info(name)
+    except KeyError:
+        raise SemgraspError(
+            f"--model {name!r}: no such model; `{command}` trains {', '.join(fitting)}"
+        ) from None
+    if info.task != task:
+        raise SemgraspError(
+            f"--model {name!r} is a {info.task} model; `{command}` trains {', '.join(fitting)}"
+        )
+    root = config.get("data", {}).get("root")
+    if root and not Path(root).exists():
+        raise SemgraspError(f"--data {root}: no such file or folder")

@@ -23,14 +23,23 @@ def run(args: argparse.Namespace) -> int:
     from semgrasp.checkpoint import model_from_checkpoint, record_dir
     from semgrasp.datasets.segmentation_dataset import SegmentationDataset, VOCSource
     from semgrasp.distributed import pick_device
-    from semgrasp.errors import DataError
+    from semgrasp.errors import DataError, SemgraspError
     from semgrasp.eval.segmentation_metric import SegmentationMetric
     from semgrasp.eval.segmentation_plot import plot_confusion
     from semgrasp.models.segmenter import Segmenter
     from semgrasp.records import make_record, write_record
 
     checkpoint_path = Path(args.checkpoint)
+    if args.size is not None and args.size < 1:
+        raise SemgraspError(f"--size {args.size}: the network input side in pixels, at least 1")
     model, checkpoint = model_from_checkpoint(checkpoint_path)
+    if checkpoint.get("task") != "segmentation":
+        raise DataError(
+            checkpoint_path,
+            "task",
+            f"a {checkpoint.get('task') or 'non-segmentation'} checkpoint, not a segmentation "
+            "one (semgrasp train seg)",
+        )
     classes = list(checkpoint["classes"])
     source = VOCSource(args.data, args.split, max_pixels=args.max_pixels)
     if len(source.class_names()) != len(classes):
