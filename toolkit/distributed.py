@@ -39,7 +39,9 @@ def pick_device(requested: str, local_rank: int = 0) -> torch.device:
     try:
         device = torch.device(requested)
     except RuntimeError:
-        raise SemgraspError(f"--device {requested!r}: not a device (auto, cpu, cuda, cuda:1 …)")
+        raise SemgraspError(
+            f"--device {requested!r}: not a device (auto, cpu, cuda, cuda:1 …)"
+        ) from None
     if device.type == "cuda" and not torch.cuda.is_available():
         raise SemgraspError(f"--device {requested}: no CUDA GPU here; use --device cpu or auto")
     if device.type == "cuda" and device.index is None:

@@ -18,10 +18,9 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from semgrasp.errors import SemgraspError
     from semgrasp.eval.leaderboard import build_leaderboard, collect_records
     from semgrasp.eval.report_writer import write_report
-
-    from semgrasp.errors import SemgraspError
 
     records, skipped = collect_records(args.runs)
     board = build_leaderboard(records, skipped)
