@@ -97,9 +97,12 @@ def zoo_default(value: str | None, name: str) -> str | None:
 
 def check_model_for(config: dict[str, Any], task: str, command: str) -> None:
     """Refuse, before anything is written, a ``model.name`` that is not registered or is not a
-    `task` model, and a ``data.root`` that does not exist."""
+    `task` model, a ``train.device`` this machine does not have, and a ``data.root`` that
+    does not exist."""
+    from semgrasp.distributed import pick_device
     from semgrasp.models.registry import list_models, model_info
 
+    pick_device(str(config["train"].get("device", "auto")))
     name = config["model"]["name"]
     fitting = list_models(task)
     try:
