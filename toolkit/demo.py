@@ -131,7 +131,7 @@ def demo_steps(out: Path, profile: DemoProfile, seed: int = 0) -> list[DemoStep]
         ),
         DemoStep(
             "regenerate the first scenes of clutter-v1's test splits",
-            ["synth", "--benchmark", "clutter-v1", str(bench), "--splits", "test,test_iw"]
+            ["synth", "--benchmark", "clutter-v1", str(bench), "--splits", "test,test_iw,test_ow"]
             + ["--limit", str(profile.test_scenes), "--overwrite", "--quiet"],
         ),
         DemoStep(
@@ -185,7 +185,7 @@ def demo_steps(out: Path, profile: DemoProfile, seed: int = 0) -> list[DemoStep]
             + ["--out", str(runs / "eval-seg-finetuned.json")],
         )
     )
-    for split, kind in (("test_iw", "image"), ("test", "object")):
+    for split, kind in (("test_iw", "image"), ("test_ow", "object")):
         steps.append(
             DemoStep(
                 f"score zoo:grconvnet {kind}-wise (clutter-v1 {split})",

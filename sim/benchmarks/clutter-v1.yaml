@@ -4,7 +4,9 @@
 # indices (end excluded) and the views of each scene it takes. Scenes of train, val and test
 # are disjoint, and every object is sampled afresh in its scene, so val and test share no
 # object with train: test is the object-wise (OW) split. test_iw holds the third view (o2)
-# of the training scenes: the same objects in an unseen image, the image-wise (IW) split.
+# of the training scenes: the same objects in an unseen image, the image-wise (IW) split;
+# test_ow the same view of the test scenes, so IW and OW compare like with like (oblique views
+# are harder than top-down ones).
 # `kind` tells records of a split which protocol it is (eval grasp reports IW / OW from it).
 name: clutter-v1
 version: 1
@@ -23,3 +25,4 @@ splits:
   test_iw: {scenes: [0, 360], views: [o2], kind: image}
   val: {scenes: [360, 400], views: [t, o1, o2]}
   test: {scenes: [400, 480], views: [t, o1, o2], kind: object}
+  test_ow: {scenes: [400, 480], views: [o2], kind: object}
