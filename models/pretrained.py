@@ -21,6 +21,7 @@ optimizer state. They load through `semgrasp.checkpoint.load_checkpoint` like an
 from __future__ import annotations
 
 import hashlib
+import io
 import json
 import os
 from collections.abc import Mapping
@@ -233,8 +234,10 @@ def add_to_zoo(
     folder = zoo_dir(zoo)
     folder.mkdir(parents=True, exist_ok=True)
     file = f"{name}.pt"
+    buffer = io.BytesIO()  # not the temporary file: its random name would go into the archive
+    torch.save(pack_checkpoint(checkpoint, half=half), buffer)
     with atomic_path(folder / file, fsync=True) as temporary:
-        torch.save(pack_checkpoint(checkpoint, half=half), temporary)
+        Path(temporary).write_bytes(buffer.getvalue())
     path = folder / file
     entry = ZooEntry(
         name=name,

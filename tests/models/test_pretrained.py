@@ -60,6 +60,8 @@ def test_packed_weights_are_half_precision_and_load_as_the_model(zoo):
     with torch.no_grad():
         torch.testing.assert_close(rebuilt(x), model(x), atol=2e-2, rtol=2e-2)
     assert [problem for _, problem in verify_zoo()] == [None]
+    again = add_to_zoo(folder.parent / "run" / "last.pt", "tiny", zoo=folder)
+    assert again.sha256 == entry.sha256  # packing is byte-reproducible
 
 
 def test_a_changed_file_is_refused_before_it_is_loaded(zoo):
