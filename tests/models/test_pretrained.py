@@ -111,3 +111,17 @@ def test_the_shipped_manifest_lists_every_method_default():
     assert wanted <= names
     assert sum(e.bytes for e in zoo_entries(DEFAULT_ZOO)) <= 64 * 1024 * 1024
     assert all(problem is None for _, problem in verify_zoo(DEFAULT_ZOO))
+
+
+def test_methods_default_to_the_zoo_and_say_so_when_it_lacks_a_model(tmp_path, monkeypatch):
+    from semgrasp.sim.grasp_methods import METHODS, build_method, zoo_options
+
+    folder = tmp_path / "zoo"
+    _grasp_checkpoint(tmp_path / "run" / "last.pt")
+    add_to_zoo(tmp_path / "run" / "last.pt", "grconvnet", zoo=folder)
+    monkeypatch.setenv("SEMGRASP_ZOO", str(folder))
+    assert zoo_options(METHODS["grcnn"], {}) == {"grasp_net": "zoo:grconvnet"}
+    assert zoo_options(METHODS["grcnn"], {"grasp_net": "mine.pt"}) == {}
+    build_method("grcnn")  # no option: the zoo's GR-ConvNet
+    with pytest.raises(SemgraspError, match=r"needs --segmenter, --grasp-net .*zoo list"):
+        build_method("mask-grcnn")
