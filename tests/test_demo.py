@@ -73,3 +73,12 @@ def test_tiny_demo_runs_end_to_end(tmp_path, capsys):
     # and training from scratch and fine-tuning from the zoo both ran
     finetuned = runs / "grconvnet-finetuned" / "config.yaml"
     assert "init: zoo:grconvnet" in finetuned.read_text()
+
+
+def test_dry_run_prints_commands_that_paste_into_a_shell(tmp_path, capsys):
+    import shlex
+
+    assert main(["demo", "--dry-run", "--out", str(tmp_path / "d")]) == 0
+    lines = [line for line in capsys.readouterr().out.splitlines() if line.startswith("semgrasp ")]
+    steps = demo_steps(tmp_path / "d", PROFILES["default"])
+    assert [shlex.split(line)[1:] for line in lines] == [step.argv for step in steps]

@@ -9,6 +9,7 @@ stage's name. Layout under `out`: ``data/`` (generated and converted datasets), 
 
 from __future__ import annotations
 
+import shlex
 import shutil
 import time
 from collections.abc import Callable
@@ -247,7 +248,7 @@ def run_demo(
     steps = demo_steps(out, profile, seed)
     seconds: dict[str, float] = {}
     for number, step in enumerate(steps, 1):
-        announce(f"[{number}/{len(steps)}] {step.title}: semgrasp {' '.join(step.argv)}")
+        announce(f"[{number}/{len(steps)}] {step.title}: semgrasp {shlex.join(step.argv)}")
         started = time.perf_counter()
         code = main(step.argv)
         seconds[step.title] = time.perf_counter() - started

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import shlex
 from pathlib import Path
 
 
@@ -30,7 +31,7 @@ def run(args: argparse.Namespace) -> int:
     profile = PROFILES[args.profile]
     if args.dry_run:
         for step in demo_steps(out, profile, args.seed):
-            print(f"{step.title}: semgrasp {' '.join(step.argv)}")
+            print(f"# {step.title}\nsemgrasp {shlex.join(step.argv)}")
         return 0
     seconds = run_demo(out, profile, args.seed, overwrite=args.overwrite)
     print(f"demo done in {sum(seconds.values()) / 60:.1f} min; per stage:")
