@@ -61,3 +61,7 @@ def test_wrong_kind_checkpoints_and_bad_sizes(tmp_path, grasp_checkpoint, capsys
         "--size -5",
     )
     _fails_cleanly(["check", str(tmp_path / "nonexist")], capsys, "no such file or folder")
+
+
+def test_an_unknown_suite_lists_the_shipped_ones(capsys):
+    _fails_cleanly(["score", "--suite", "nosuch"], capsys, "shipped: sample")

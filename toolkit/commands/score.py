@@ -28,11 +28,22 @@ def _suite_path(text: str):
     from importlib import resources
     from pathlib import Path
 
+    from semgrasp.errors import SemgraspError
+
     path = Path(text)
     if path.suffix or path.exists():
         return path
-    shipped = resources.files("semgrasp") / "suites" / f"{text}.yaml"
-    return Path(str(shipped)) if shipped.is_file() else path
+    folder = resources.files("semgrasp") / "suites"
+    shipped = folder / f"{text}.yaml"
+    if shipped.is_file():
+        return Path(str(shipped))
+    names = sorted(
+        p.name.removesuffix(".yaml") for p in folder.iterdir() if p.name.endswith(".yaml")
+    )
+    raise SemgraspError(
+        f"--suite {text!r}: no such file and no shipped suite of that name "
+        f"(shipped: {', '.join(names)})"
+    )
 
 
 def run(args: argparse.Namespace) -> int:
