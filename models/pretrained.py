@@ -11,8 +11,9 @@ A zoo is a folder with ``manifest.json`` and one checkpoint file per model. The 
     dtype     how the floating-point weights are stored (float16: loaded into float32 models)
     command   the exact `semgrasp` command that trained it, config: the run's resolved config
     data      the data version it was trained on (e.g. ``{"benchmark": "clutter-v1", ...}``)
-    records   metric records measured with the shipped file (what `zoo verify --rescore`
-              and the re-scoring test compare against)
+    records   metric records measured with the shipped file (what `zoo rescore` and the
+              re-scoring test compare against)
+    notes     what a reader should know that the fields do not say (e.g. a run stopped early)
 
 Files are slim checkpoints (`pack_checkpoint`): the model, its classes, view and config; no
 optimizer state. They load through `semgrasp.checkpoint.load_checkpoint` like any other.
@@ -54,6 +55,7 @@ class ZooEntry:
     config: dict[str, Any] = field(default_factory=dict)
     data: dict[str, Any] = field(default_factory=dict)
     records: dict[str, Any] = field(default_factory=dict)
+    notes: str = ""
 
     def to_json(self) -> dict[str, Any]:
         return {
@@ -68,6 +70,7 @@ class ZooEntry:
             "config": self.config,
             "data": self.data,
             "records": self.records,
+            "notes": self.notes,
         }
 
 
@@ -110,6 +113,7 @@ def zoo_entries(zoo: str | os.PathLike[str] | None = None) -> list[ZooEntry]:
                     config=dict(item.get("config") or {}),
                     data=dict(item.get("data") or {}),
                     records=dict(item.get("records") or {}),
+                    notes=str(item.get("notes", "")),
                 )
             )
         except (KeyError, TypeError, ValueError) as error:
@@ -220,6 +224,7 @@ def add_to_zoo(
     data: Mapping[str, Any] | None = None,
     records: Mapping[str, Any] | None = None,
     half: bool = True,
+    notes: str = "",
 ) -> ZooEntry:
     """Pack a training checkpoint into the zoo as `name` (replacing an entry of that name)
     and record it in the manifest; returns the new entry."""
@@ -252,8 +257,14 @@ def add_to_zoo(
         config=dict(checkpoint.get("config") or {}),
         data=dict(data or {}),
         records=dict(records or {}),
+        notes=notes,
     )
-    entries = [e for e in zoo_entries(zoo) if e.name != name] + [entry]
+    entries = zoo_entries(zoo)
+    names = [e.name for e in entries]
+    if name in names:  # a new version keeps its place in the list
+        entries[names.index(name)] = entry
+    else:
+        entries.append(entry)
     write_manifest(entries, zoo)
     return entry
 

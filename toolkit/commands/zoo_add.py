@@ -18,6 +18,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--float32", action="store_true", help="keep float32 weights (default: float16)"
     )
+    parser.add_argument("--notes", default="", help="a note for readers of the manifest")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -41,6 +42,7 @@ def run(args: argparse.Namespace) -> int:
         command=args.train_command,
         data=data,
         half=not args.float32,
+        notes=args.notes,
     )
     print(f"zoo:{entry.name} ← {args.checkpoint}: {entry.bytes} bytes, sha256 {entry.sha256}")
     return 0
