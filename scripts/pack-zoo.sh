@@ -17,7 +17,7 @@ declare -A COMMAND=(
   [grconvnet]="$T grasp $D --name grconvnet --recipe zoo"
   [grconvnet-blank]="$T grasp $D --name grconvnet-blank --recipe zoo-mask --mask-mode blank"
   [grconvnet-channel]="$T grasp $D --name grconvnet-channel --recipe zoo-mask --mask-mode channel data.inputs=rgbd-mask"
-  [ggcnn]="$T grasp $D --name ggcnn --recipe zoo --model ggcnn"
+  [ggcnn]="$T grasp $D --name ggcnn --recipe zoo --model ggcnn 'train.phases=[{epochs: 8, batch_size: 8}]'"
   [ssdlite]="$T det $D --name ssdlite --recipe zoo"
   [rem-multitask]="$T grasp $D --name rem-multitask --recipe rem-zoo --model rem_multitask"
   [rem]="$T grasp $D --name rem --recipe rem-zoo"

@@ -35,7 +35,7 @@ seg_baseline() {
 queue_a() {
   train grasp grconvnet --recipe zoo
   train grasp grconvnet-blank --recipe zoo-mask --mask-mode blank
-  train grasp ggcnn --recipe zoo --model ggcnn
+  train grasp ggcnn --recipe zoo --model ggcnn 'train.phases=[{epochs: 8, batch_size: 8}]'
 }
 queue_b() {
   train grasp grconvnet-channel --recipe zoo-mask --mask-mode channel data.inputs=rgbd-mask
