@@ -27,6 +27,7 @@ declare -A RUN=(
   [grconvnet]=grconvnet [grconvnet-blank]=grconvnet-blank [grconvnet-channel]=grconvnet-channel
   [ggcnn]=ggcnn [ssdlite]=ssdlite [rem-multitask]=rem-multitask [rem]=rem
 )
+declare -A NOTES=()  # e.g. NOTES[name]="stopped after epoch 17 of 22"
 ORDER=(improved-deeplabv3plus deeplabv3plus-mobilenetv2 grconvnet grconvnet-blank
        grconvnet-channel ggcnn ssdlite rem-multitask rem)
 NAMES=${NAMES:-${ORDER[*]}}
@@ -34,11 +35,14 @@ NAMES=${NAMES:-${ORDER[*]}}
 for name in $NAMES; do
   # best.pt: the epoch with the best val score (val is not a test split)
   $SEMGRASP zoo add "$RUNS/${RUN[$name]}/checkpoints/best.pt" --name "$name" \
-    --command "${COMMAND[$name]}" --data "$DATA"
+    --command "${COMMAND[$name]}" --data "$DATA" --notes "${NOTES[$name]:-}"
 done
 LIST=$(echo $NAMES | tr ' ' ,)
 $SEMGRASP zoo rescore --data "$DATA" --split test --models "$LIST" --write
 $SEMGRASP zoo rescore --data "$SLICE" --split test --models "$LIST" --write
 GRASP=$(for n in $NAMES; do case $n in grconvnet|ggcnn|rem|rem-multitask) echo -n "$n,";; esac; done)
-[ -z "$GRASP" ] || $SEMGRASP zoo rescore --data "$DATA" --split test_iw --models "${GRASP%,}" --write
+if [ -n "$GRASP" ]; then
+  $SEMGRASP zoo rescore --data "$DATA" --split test_iw --models "${GRASP%,}" --write
+  $SEMGRASP zoo rescore --data "$DATA" --split test_ow --models "${GRASP%,}" --write
+fi
 $SEMGRASP zoo verify
