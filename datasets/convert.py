@@ -85,9 +85,23 @@ class ConvertSummary:
 _STATE: dict[str, Any] = {}
 
 
-def _initialise(state: dict[str, Any]) -> None:
+def _initialise(state: dict[str, Any], workers: int = 1) -> None:
     _STATE.clear()
     _STATE.update(state)
+    _share_cores(workers)
+
+
+def _share_cores(workers: int) -> None:
+    """Give each of `workers` processes its share of the cores for torch / OpenMP threads
+    (unless ``OMP_NUM_THREADS`` says otherwise): with every worker on all cores, their threads
+    oversubscribe the machine and spin against each other."""
+    if workers <= 1 or "OMP_NUM_THREADS" in os.environ:
+        return
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+    threads = max(1, (cores or 1) // workers)
+    os.environ["OMP_NUM_THREADS"] = str(threads)  # for torch imported from here on
+    if "torch" in sys.modules:
+        sys.modules["torch"].set_num_threads(threads)
 
 
 def _context(spawn: bool = False) -> multiprocessing.context.BaseContext:
@@ -132,7 +146,9 @@ class _PoolResults:
         state: dict,
         spawn: bool = False,
     ) -> None:
-        self._pool = _context(spawn).Pool(workers, initializer=_initialise, initargs=(state,))
+        self._pool = _context(spawn).Pool(
+            workers, initializer=_initialise, initargs=(state, workers)
+        )
         chunk = max(1, min(8, len(items) // (workers * 8)))
         self._results = self._pool.imap(function, items, chunksize=chunk)
 

@@ -46,12 +46,12 @@ PROFILES: dict[str, DemoProfile] = {
     # sized for ≤ 12 minutes on a 2-core laptop CPU (docs/demo.md has the timings)
     "default": DemoProfile(
         scenes=30,
-        test_scenes=20,
+        test_scenes=10,
         seg_size=96,
         scratch_epochs=8,
         finetune_epochs=2,
         grasp_size=96,
-        viewpoint_trials=20,
+        viewpoint_trials=10,
         grasp_trials=100,
         bench_iterations=10,
     ),
