@@ -23,7 +23,7 @@ TINY_DETECTOR = [
 ]
 
 
-def test_train_det_eval_det_and_the_detector_rows_of_eval_task_grasp(tmp_path):
+def test_train_det_eval_det_and_the_detector_rows_of_eval_task_grasp(tmp_path, monkeypatch):
     data = write_clutter_folder(tmp_path / "data", train=4, val=3, objects=2)
     runs = tmp_path / "runs"
     assert main(["train", "det", "--data", str(data), "--runs-dir", str(runs), "--name", "det",
@@ -65,6 +65,7 @@ def test_train_det_eval_det_and_the_detector_rows_of_eval_task_grasp(tmp_path):
 
     scene = ClutterSource(data, "val")[0]
     target = scene.class_names[scene.instances[0].class_id]
+    monkeypatch.setenv("SEMGRASP_ZOO", str(tmp_path / "no-zoo"))  # no default detector
     for name in ("ssd-grcnn", "yolo-gg"):  # the simulator's methods, on a camera image
         with pytest.raises(SemgraspError, match="--detector"):
             build_method(name, {"grasp_net": str(grasp)})

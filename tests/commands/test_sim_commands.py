@@ -29,7 +29,10 @@ def test_sim_calibrate_writes_every_methods_errors(tmp_path, capsys):
         (["--shard", "2/2"], "--shard"),
     ],
 )
-def test_sim_grasp_bad_arguments_are_clear_errors(tmp_path, capsys, arguments, message):
+def test_sim_grasp_bad_arguments_are_clear_errors(
+    tmp_path, capsys, monkeypatch, arguments, message
+):
+    monkeypatch.setenv("SEMGRASP_ZOO", str(tmp_path / "no-zoo"))  # no zoo models to default to
     out = tmp_path / "grasp.json"
     assert main(["sim", "grasp", *arguments, "--out", str(out), "--quiet"]) == 1
     assert message in capsys.readouterr().err and not out.exists()

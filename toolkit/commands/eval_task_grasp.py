@@ -15,8 +15,8 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--seg",
         help="segmentation checkpoint (rows with a predicted mask; default "
-        "zoo:improved-deeplabv3plus). Each model option takes `none` to drop its rows; "
-        "absent, it is the zoo's model where the zoo has one",
+        "zoo:improved-deeplabv3plus). With no model option, every row comes from the zoo "
+        "(`none` drops one); with any, only the models given are used",
     )
     parser.add_argument(
         "--blank-grasp",
@@ -85,6 +85,10 @@ def run(args: argparse.Namespace) -> int:
     from semgrasp.sim.grasp_methods import box_crop_method
     from semgrasp.task_grasp_pipeline import GraspNet, TaskGraspPipeline, load_segmenter
 
+    source = ClutterSource(args.data, args.split)
+    options = ("grasp", "seg", "blank_grasp", "channel_grasp", "rem", "det")
+    # no model named: every row from the zoo; any named: those models only
+    from_zoo = all(getattr(args, option) in (None, "none") for option in options)
     for option, name in (
         ("grasp", "grconvnet"),
         ("seg", "improved-deeplabv3plus"),
@@ -93,10 +97,14 @@ def run(args: argparse.Namespace) -> int:
         ("rem", "rem-multitask"),
         ("det", "ssdlite"),
     ):
-        setattr(args, option, zoo_default(getattr(args, option), name))
+        given = getattr(args, option)
+        value = zoo_default(given, name) if from_zoo or given is not None else None
+        if given is None and value and not _same_classes(value, source):
+            print(f"note: {value} not used: its classes are not those of {args.data}")
+            value = None
+        setattr(args, option, value)
     if not args.grasp:
         raise SemgraspError("--grasp: give a GR-ConvNet checkpoint (the zoo has none)")
-    source = ClutterSource(args.data, args.split)
     alone = TaskGraspPipeline(None, GraspNet.from_checkpoint(args.grasp, args.device), "none")
     # "blank": the paper's structure, the plain network on the blanked image; "blank-trained":
     # a network trained on blanked images (--blank-grasp)
@@ -241,3 +249,15 @@ def run(args: argparse.Namespace) -> int:
     atomic_write_text(table_path, table)
     print(table + f"record: {out}\ntable: {table_path}")
     return 0
+
+
+def _same_classes(checkpoint: str, source) -> bool:
+    """Whether a model with classes (segmenter, detector, multi-task REM) knows the data's
+    classes; models without classes fit any data."""
+    from semgrasp.checkpoint import load_checkpoint
+
+    classes = list(load_checkpoint(checkpoint).get("classes") or [])
+    if not classes:
+        return True
+    names = list(source.class_names())
+    return classes == names or classes == names[1:]
