@@ -46,12 +46,12 @@ PROFILES: dict[str, DemoProfile] = {
     # sized for ≤ 12 minutes on a 2-core laptop CPU (docs/demo.md has the timings)
     "default": DemoProfile(
         scenes=30,
-        test_scenes=10,
+        test_scenes=20,
         seg_size=96,
         scratch_epochs=8,
         finetune_epochs=2,
         grasp_size=96,
-        viewpoint_trials=10,
+        viewpoint_trials=20,
         grasp_trials=100,
         bench_iterations=10,
     ),
@@ -219,6 +219,14 @@ def demo_steps(out: Path, profile: DemoProfile, seed: int = 0) -> list[DemoStep]
                 + ["--out", str(runs / f"sim-grasp-{method}.json")],
             )
         )
+    steps.append(
+        DemoStep(
+            "simulated grasp trials: mask-grcnn on stacked scenes",
+            ["sim", "grasp", "--method", "mask-grcnn", "--preset", "stacked"]
+            + ["--trials", str(profile.grasp_trials), *sim]
+            + ["--out", str(runs / "sim-grasp-mask-grcnn-stacked.json")],
+        )
+    )
     steps.append(
         DemoStep("leaderboard report", ["report", str(runs), "--out", str(out / "report")])
     )
