@@ -29,20 +29,20 @@ def run(args: argparse.Namespace) -> int:
         print(f"no models in {zoo_dir(args.zoo)} (no manifest.json there)")
         return 1
     table = Table(title=f"model zoo: {zoo_dir(args.zoo)}")
-    for column in ("name", "task", "builder", "MB", "data", "headline"):
-        table.add_column(column)
+    for column in ("name", "task", "builder", "MB", "data", "measured"):
+        table.add_column(column, no_wrap=column == "name")
     for e in entries:
-        data = " ".join(str(v) for v in e.data.values())
+        data = " v".join(str(v) for v in e.data.values())
         table.add_row(e.name, e.task, e.builder, f"{e.bytes / 1e6:.1f}", data, headline(e.records))
     Console().print(table)
     return 0
 
 
 def headline(records: dict) -> str:
-    """One line of the records' main numbers (``test: miou 0.61``)."""
-    parts = []
-    for split, values in records.items():
-        if isinstance(values, dict):
-            shown = [f"{k} {v:.3f}" for k, v in values.items() if isinstance(v, float)][:3]
-            parts.append(f"{split}: {', '.join(shown)}")
-    return "; ".join(parts)
+    """The main number of the record on a whole test split (``test miou 0.519``)."""
+    for key, values in records.items():
+        if key.endswith("/test") and isinstance(values, dict):
+            for name, value in values.items():
+                if isinstance(value, float):
+                    return f"test {name} {value:.3f}"
+    return ""
