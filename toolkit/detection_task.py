@@ -84,6 +84,25 @@ def sample_boxes(sample: Any) -> tuple[np.ndarray, np.ndarray]:
     return np.asarray(boxes, np.float64).reshape(-1, 4), np.asarray(labels, np.int64)
 
 
+def score_detector(detector: Any, source: Any, *, score_threshold: float = 0.5):
+    """``(DetectionMetric, seconds per image)`` of `detector` (a `Detector`) over every image
+    of `source` (a `ClutterSource`), after one untimed warm-up image."""
+    from semgrasp.eval.detection_metric import DetectionMetric
+
+    metric = DetectionMetric(len(source), detector.classes, score_threshold=score_threshold)
+    detector(source[0].load_image())  # warm-up, not timed
+    seconds = []
+    for index in range(len(source)):
+        sample = source[index]
+        detections = detector(sample.load_image())
+        seconds.append(detections.seconds)
+        gt_boxes, gt_labels = sample_boxes(sample)
+        metric.update(
+            index, detections.boxes, detections.scores, detections.labels, gt_boxes, gt_labels
+        )
+    return metric, seconds
+
+
 class DetectionDataset:
     """Items of a sample source for the detector (module docstring): ``image`` 3×S×S float,
     ``boxes`` MAX_BOXES×4 (``x0, y0, x1, y1`` network pixels), ``labels``, ``count``,

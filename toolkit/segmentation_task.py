@@ -93,6 +93,21 @@ def _merge_checked(base: dict[str, Any], update: Mapping[str, Any], source: str)
     return merged
 
 
+def score_segmenter(segmenter: Any, source: Any, classes: list[str], *, max_pixels=None):
+    """The `SegmentationMetric` of `segmenter` (a `Segmenter`) over every image of `source`
+    (a `VOCSource`), each scored at its label's own size."""
+    from semgrasp.datasets.segmentation_dataset import SegmentationDataset
+    from semgrasp.eval.segmentation_metric import SegmentationMetric
+
+    # The dataset only supplies the raw arrays here: scoring is at the label's own size.
+    dataset = SegmentationDataset(source, size=segmenter.size, train=False, max_pixels=max_pixels)
+    metric = SegmentationMetric(len(classes), class_names=classes)
+    for index in range(len(dataset)):
+        image, label = dataset.sample_arrays(index)
+        metric.update(segmenter(image), label)
+    return metric
+
+
 class SegmentationTask:
     """The engine's `Task` for semantic segmentation."""
 

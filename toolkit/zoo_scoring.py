@@ -46,19 +46,14 @@ def score_model(
 
 
 def _segmentation(checkpoint, data, split) -> dict[str, Any]:
-    from semgrasp.datasets.segmentation_dataset import SegmentationDataset, VOCSource
-    from semgrasp.eval.segmentation_metric import SegmentationMetric
+    from semgrasp.datasets.segmentation_dataset import VOCSource
+    from semgrasp.segmentation_task import score_segmenter
     from semgrasp.task_grasp_pipeline import load_segmenter
 
     segmenter, classes = load_segmenter(checkpoint)
     source = VOCSource(data, split)
-    dataset = SegmentationDataset(source, size=segmenter.size, train=False)
-    metric = SegmentationMetric(len(classes), class_names=classes)
-    for index in range(len(dataset)):
-        image, label = dataset.sample_arrays(index)
-        metric.update(segmenter(image), label)
-    summary = metric.summary()
-    return {key: summary[key] for key in HEADLINE["segmentation"]} | {"n": len(dataset)}
+    summary = score_segmenter(segmenter, source, classes).summary()
+    return {key: summary[key] for key in HEADLINE["segmentation"]} | {"n": len(source)}
 
 
 def _grasp(checkpoint, data, split) -> dict[str, Any]:
@@ -72,17 +67,11 @@ def _grasp(checkpoint, data, split) -> dict[str, Any]:
 
 def _detection(checkpoint, data, split) -> dict[str, Any]:
     from semgrasp.datasets.grasp_dataset import ClutterSource
-    from semgrasp.detection_task import sample_boxes
-    from semgrasp.eval.detection_metric import DetectionMetric
+    from semgrasp.detection_task import score_detector
     from semgrasp.models.detector import Detector
 
-    detector = Detector.from_checkpoint(checkpoint)
     source = ClutterSource(data, split)
-    metric = DetectionMetric(len(source), detector.classes, score_threshold=0.5)
-    for index in range(len(source)):
-        sample = source[index]
-        found = detector(sample.load_image())
-        metric.update(index, found.boxes, found.scores, found.labels, *sample_boxes(sample))
+    metric, _ = score_detector(Detector.from_checkpoint(checkpoint), source, score_threshold=0.5)
     result = metric.compute()
     return {key: result[key] for key in HEADLINE["detection"]} | {"n": len(source)}
 

@@ -95,7 +95,7 @@ def zoo_default(value: str | None, name: str) -> str | None:
     return f"zoo:{name}" if has_model(name) else None
 
 
-def check_model_for(config: dict[str, Any], task: str, command: str) -> None:
+def check_training_config(config: dict[str, Any], task: str, command: str) -> None:
     """Refuse, before anything is written, a ``model.name`` that is not registered or is not a
     `task` model, a ``train.device`` this machine does not have, and a ``data.root`` that
     does not exist."""

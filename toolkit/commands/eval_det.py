@@ -26,9 +26,8 @@ def run(args: argparse.Namespace) -> int:
 
     from semgrasp.checkpoint import record_dir
     from semgrasp.datasets.grasp_dataset import ClutterSource
-    from semgrasp.detection_task import sample_boxes
+    from semgrasp.detection_task import score_detector
     from semgrasp.errors import SemgraspError
-    from semgrasp.eval.detection_metric import DetectionMetric
     from semgrasp.models.detector import Detector
     from semgrasp.records import make_record, write_record
 
@@ -43,17 +42,7 @@ def run(args: argparse.Namespace) -> int:
         )
     if not len(source):
         raise SemgraspError(f"{args.data}: split {args.split!r} has no images")
-    metric = DetectionMetric(len(source), detector.classes, score_threshold=args.score_threshold)
-    detector(source[0].load_image())  # warm-up, not timed
-    seconds = []
-    for index in range(len(source)):
-        sample = source[index]
-        detections = detector(sample.load_image())
-        seconds.append(detections.seconds)
-        gt_boxes, gt_labels = sample_boxes(sample)
-        metric.update(
-            index, detections.boxes, detections.scores, detections.labels, gt_boxes, gt_labels
-        )
+    metric, seconds = score_detector(detector, source, score_threshold=args.score_threshold)
     result = metric.compute()
     times = np.asarray(seconds) * 1000.0
     timing = {

@@ -21,13 +21,13 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from semgrasp.checkpoint import model_from_checkpoint, record_dir
-    from semgrasp.datasets.segmentation_dataset import SegmentationDataset, VOCSource
+    from semgrasp.datasets.segmentation_dataset import VOCSource
     from semgrasp.distributed import pick_device
     from semgrasp.errors import DataError, SemgraspError
-    from semgrasp.eval.segmentation_metric import SegmentationMetric
     from semgrasp.eval.segmentation_plot import plot_confusion
     from semgrasp.models.segmenter import Segmenter
     from semgrasp.records import make_record, write_record
+    from semgrasp.segmentation_task import score_segmenter
 
     checkpoint_path = Path(args.checkpoint)
     if args.size is not None and args.size < 1:
@@ -50,12 +50,7 @@ def run(args: argparse.Namespace) -> int:
         )
     size = int(args.size or checkpoint.get("input_size") or 512)
     segmenter = Segmenter.from_model(model, size, pick_device(args.device))
-    # The dataset only supplies the raw arrays here: scoring is at the label's own size.
-    dataset = SegmentationDataset(source, size=size, train=False, max_pixels=args.max_pixels)
-    metric = SegmentationMetric(len(classes), class_names=classes)
-    for index in range(len(dataset)):
-        image, label = dataset.sample_arrays(index)
-        metric.update(segmenter(image), label)
+    metric = score_segmenter(segmenter, source, classes, max_pixels=args.max_pixels)
     summary = metric.summary()
     out = Path(args.out) if args.out else record_dir(checkpoint_path) / f"eval-{args.split}.json"
     plot = Path(args.plot) if args.plot else out.with_suffix(".png")
@@ -67,7 +62,7 @@ def run(args: argparse.Namespace) -> int:
         model_options=checkpoint.get("model_options", {}),
         data=str(args.data),
         split=args.split,
-        images=len(dataset),
+        images=len(source),
         size=size,
         protocol="longer side scaled to size, padded; logits resized back; scored at label size",
         plot=str(plot),
@@ -75,7 +70,7 @@ def run(args: argparse.Namespace) -> int:
     )
     write_record(out, record)
     print(
-        f"{args.split}: {len(dataset)} images  MIoU {summary['miou']:.4f}  "
+        f"{args.split}: {len(source)} images  MIoU {summary['miou']:.4f}  "
         f"MPA {summary['mpa']:.4f}  aAcc {summary['aacc']:.4f}"
     )
     if summary["excluded_names"]:

@@ -26,7 +26,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from semgrasp.commands.arguments import check_model_for, run_directory, training_config
+    from semgrasp.commands.arguments import check_training_config, run_directory, training_config
     from semgrasp.detection_task import DetectionTask, detection_config
     from semgrasp.engine import Engine
 
@@ -38,7 +38,7 @@ def run(args: argparse.Namespace) -> int:
         config["data"]["max_pixels"] = args.max_pixels
     if args.device:
         config["train"]["device"] = args.device
-    check_model_for(config, "detection", "train det")
+    check_training_config(config, "detection", "train det")
     run_dir = run_directory(args, config)
     Engine(config, DetectionTask(config), run_dir).fit(resume=args.resume)
     print(f"run: {run_dir}  (checkpoints/last.pt, checkpoints/best.pt, metrics.jsonl)")

@@ -38,7 +38,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from semgrasp.commands.arguments import check_model_for, run_directory, training_config
+    from semgrasp.commands.arguments import check_training_config, run_directory, training_config
     from semgrasp.engine import Engine
     from semgrasp.grasp_task import GraspTask, grasp_config
 
@@ -68,7 +68,7 @@ def run(args: argparse.Namespace) -> int:
         config["model"] = {"name": args.model, "options": kept}
     if args.device:
         config["train"]["device"] = args.device
-    check_model_for(config, "grasp", "train grasp")
+    check_training_config(config, "grasp", "train grasp")
     run_dir = run_directory(args, config)
     Engine(config, GraspTask(config), run_dir).fit(resume=args.resume)
     if data["legacy_gt_crop"]:

@@ -29,7 +29,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from semgrasp.commands.arguments import check_model_for, run_directory, training_config
+    from semgrasp.commands.arguments import check_training_config, run_directory, training_config
     from semgrasp.engine import Engine
     from semgrasp.segmentation_task import SegmentationTask, segmentation_config
 
@@ -45,7 +45,7 @@ def run(args: argparse.Namespace) -> int:
         config["train"]["device"] = args.device
     if args.max_pixels:
         config["data"]["max_pixels"] = args.max_pixels
-    check_model_for(config, "segmentation", "train seg")
+    check_training_config(config, "segmentation", "train seg")
     run_dir = run_directory(args, config)
     task = SegmentationTask(config)
     Engine(config, task, run_dir).fit(resume=args.resume)
