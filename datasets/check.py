@@ -20,7 +20,8 @@ from typing import Any
 from semgrasp.datasets.convert import iter_samples, reader_state
 from semgrasp.datasets.formats import reader_class
 from semgrasp.datasets.sample import DataWarning
-from semgrasp.errors import DataError, SemgraspError
+from semgrasp.errors import DataError, SemgraspError, printable
+from semgrasp.paths import check_name
 
 ERROR = "error"
 WARNING = "warning"
@@ -131,7 +132,11 @@ def check_dataset(
         **(read_options or {}),
     )
     report = CheckReport(str(path), name)
-    items = reader.items()
+    try:
+        items = reader.items()
+    except DataError as error:  # the dataset as a whole is unreadable (a broken COCO index)
+        report.findings.append(Finding(ERROR, error.file, error.field, error.reason, "unreadable"))
+        return report
     report.items = len(items)
     try:
         reader.class_names()
@@ -139,8 +144,16 @@ def check_dataset(
         report.findings.append(Finding(ERROR, error.file, error.field, error.reason, "labels"))
         return report
     first: dict[str, str] = {}
+    readable = []
     for item in items:
-        stem = reader.stem(item)
+        try:
+            if printable(item) != item:
+                raise DataError(printable(item), None, "the path is not valid UTF-8; rename it")
+            stem = check_name(reader.stem(item), file=item, field="stem")
+        except DataError as error:
+            report.findings.append(Finding(ERROR, error.file, error.field, error.reason, "name"))
+            continue
+        readable.append(item)
         if stem in first:
             report.findings.append(
                 Finding(
@@ -153,11 +166,11 @@ def check_dataset(
             )
         first.setdefault(stem, item)
     for done, (_, _, findings) in enumerate(
-        iter_samples(reader, _check_one, items, workers=workers), 1
+        iter_samples(reader, _check_one, readable, workers=workers), 1
     ):
         report.findings.extend(findings)
         if progress:
-            progress(done, len(items))
+            progress(done, len(readable))
     report.findings.extend(_from_warning(w) for w in reader.dataset_problems(sorted(first)))
     if strict:
         for finding in report.findings:

@@ -28,6 +28,7 @@ from typing import Any
 
 import numpy as np
 
+from semgrasp.datasets.coordinates import check_grasps, check_points, json_numbers
 from semgrasp.datasets.formats import Option, Reader, Writer, read_labels_file
 from semgrasp.datasets.image_output import write_sample_image
 from semgrasp.datasets.sample import (
@@ -53,45 +54,126 @@ def encode_rle(mask: np.ndarray) -> dict[str, Any]:
     return {"size": [int(n) for n in rle["size"]], "counts": rle["counts"].decode("ascii")}
 
 
+def rle_counts(counts: str) -> list[int]:
+    """The run lengths of a compressed COCO RLE string (pycocotools' ``rleFrString`` format:
+    5 bits a character from ``"0"`` on, 0x20 = more to come, 0x10 = sign, each count from the
+    third on stored as the difference to the one two before). `ValueError` for characters
+    outside the alphabet or a truncated value."""
+    values: list[int] = []
+    position = 0
+    while position < len(counts):
+        value, shift, more = 0, 0, True
+        while more:
+            if position >= len(counts):
+                raise ValueError("the counts string ends inside a number")
+            code = ord(counts[position]) - 48
+            if not 0 <= code < 64:
+                raise ValueError(f"character {counts[position]!r} is not RLE text")
+            value |= (code & 0x1F) << shift
+            more = bool(code & 0x20)
+            position += 1
+            shift += 5
+            if not more and code & 0x10:
+                value |= -1 << shift
+        if len(values) > 2:
+            value += values[-2]
+        values.append(value)
+    return values
+
+
+def _check_runs(runs: list[int] | np.ndarray, height: int, width: int, file: Path, field: str):
+    """Run lengths must be ≥ 0 and cover the image exactly (pycocotools' decoder trusts them:
+    longer runs would write past its buffer)."""
+    if any(run < 0 for run in runs):
+        raise DataError(file, field, "holds a negative run length")
+    total = int(sum(int(run) for run in runs))
+    if total != height * width:
+        raise DataError(
+            file,
+            field,
+            f"run lengths sum to {total}, not to the image's {height}x{width} = "
+            f"{height * width} pixels",
+        )
+
+
 def decode_segmentation(
     segmentation: Any, height: int, width: int, *, file: Path, where: str
 ) -> np.ndarray:
-    """HxW bool mask of a COCO segmentation (polygons, RLE or uncompressed RLE)."""
+    """HxW bool mask of a COCO segmentation (polygons, RLE or uncompressed RLE).
+
+    Every number is checked before pycocotools sees it (`semgrasp.datasets.coordinates`;
+    run lengths must cover the image exactly), so no file can make it allocate more than the
+    image and a bounded outline."""
     from pycocotools import mask as mask_utils
 
-    try:
-        if isinstance(segmentation, list):
-            polygons = [list(map(float, p)) for p in segmentation]
-            short = [i for i, p in enumerate(polygons) if len(p) < 6 or len(p) % 2]
-            if short:
+    field = f"{where}.segmentation"
+    if isinstance(segmentation, list):
+        polygons = []
+        for index, polygon in enumerate(segmentation):
+            spot = f"{field}[{index}]"
+            if not isinstance(polygon, list) or len(polygon) < 6 or len(polygon) % 2:
                 raise DataError(
-                    file, f"{where}.segmentation[{short[0]}]", "a polygon needs at least 3 points"
+                    file, spot, "a polygon needs at least 3 points (a list of x, y numbers)"
                 )
-            if not polygons:
-                return np.zeros((height, width), dtype=bool)
-            rle = mask_utils.merge(mask_utils.frPyObjects(polygons, height, width))
-        elif isinstance(segmentation, dict):
-            if list(segmentation.get("size", [])) != [height, width]:
-                raise DataError(
-                    file,
-                    f"{where}.segmentation.size",
-                    f"{segmentation.get('size')} does not match the image [{height}, {width}]",
-                )
-            counts = segmentation.get("counts")
-            if isinstance(counts, list):
-                rle = mask_utils.frPyObjects(segmentation, height, width)
-            else:
-                rle = {"size": [height, width], "counts": str(counts).encode("ascii")}
+            points = json_numbers(polygon, file=file, field=spot, shape=(-1, 2))
+            check_points(points, size=(height, width), file=file, field=spot)
+            polygons.append(points.reshape(-1).tolist())
+        if not polygons:
+            return np.zeros((height, width), dtype=bool)
+        rle = mask_utils.merge(mask_utils.frPyObjects(polygons, height, width))
+    elif isinstance(segmentation, dict):
+        size = segmentation.get("size")
+        if not isinstance(size, list) or size != [height, width]:
+            raise DataError(
+                file, f"{field}.size", f"{size!r} does not match the image [{height}, {width}]"
+            )
+        counts = segmentation.get("counts")
+        if isinstance(counts, list):
+            runs = json_numbers(counts, file=file, field=f"{field}.counts", integer=True)
+            _check_runs(runs, height, width, file, f"{field}.counts")
+            rle = mask_utils.frPyObjects({"size": size, "counts": runs.tolist()}, height, width)
+        elif isinstance(counts, str):
+            try:
+                runs = rle_counts(counts)
+            except ValueError as error:
+                raise DataError(file, f"{field}.counts", f"not compressed RLE ({error})") from None
+            _check_runs(runs, height, width, file, f"{field}.counts")
+            rle = {"size": [height, width], "counts": counts.encode("ascii")}
         else:
-            raise DataError(file, f"{where}.segmentation", "must be polygons or an RLE object")
-        with warnings.catch_warnings():
-            # pycocotools' decoder trips a numpy 2 DeprecationWarning (copy=False) inside.
-            warnings.simplefilter("ignore", DeprecationWarning)
-            return mask_utils.decode(rle).astype(bool)
-    except DataError:
-        raise
-    except (TypeError, ValueError, KeyError, UnicodeError) as error:
-        raise DataError(file, f"{where}.segmentation", f"does not decode ({error})") from None
+            raise DataError(file, f"{field}.counts", "must be a list of run lengths or RLE text")
+    else:
+        raise DataError(file, field, "must be polygons or an RLE object")
+    with warnings.catch_warnings():
+        # pycocotools' decoder trips a numpy 2 DeprecationWarning (copy=False) inside.
+        warnings.simplefilter("ignore", DeprecationWarning)
+        return mask_utils.decode(rle).astype(bool)
+
+
+def _whole_number(value: Any, file: Path, field: str, *, minimum: int | None = None) -> int:
+    """A JSON integer (not a boolean, not a string), at least `minimum`."""
+    if isinstance(value, bool) or not isinstance(value, int):
+        raise DataError(file, field, f"must be a whole number, got {value!r:.40}")
+    if minimum is not None and value < minimum:
+        raise DataError(file, field, f"must be at least {minimum}, got {value}")
+    return value
+
+
+def _unique_id(value: Any, seen: dict[int, int], index: int, file: Path, key: str) -> int:
+    """The whole-number id of ``key[index]``, not used before in `seen` (id → index)."""
+    number = _whole_number(value, file, f"{key}[{index}].id")
+    if number in seen:
+        raise DataError(file, f"{key}[{index}].id", f"id {number} repeats {key}[{seen[number]}]")
+    seen[number] = index
+    return number
+
+
+def _grasps(value: Any, file: Path, field: str, size: tuple[int, int]) -> np.ndarray:
+    """A ``grasps`` key: JSON numbers in rows of 5, finite and not absurd."""
+    if value is None:
+        return as_grasps(None)
+    json_numbers(value, file=file, field=field)  # numbers only, before any shape is read
+    rows = as_grasps(value, file=str(file), field_name=field)
+    return check_grasps(rows, size=size, file=file, field=field)
 
 
 class COCOReader(Reader):
@@ -129,16 +211,38 @@ class COCOReader(Reader):
             if not isinstance(data.get(key), list):
                 raise DataError(path, key, "missing or not a list (not a COCO instances file)")
         images: dict[str, dict[str, Any]] = {}
+        image_ids: dict[int, int] = {}
         for index, image in enumerate(data["images"]):
+            where = f"images[{index}]"
             if not isinstance(image, dict) or "id" not in image or "file_name" not in image:
-                raise DataError(path, f"images[{index}]", "needs 'id' and 'file_name'")
-            images[str(image["id"])] = {**image, "_index": index}
+                raise DataError(path, where, "needs 'id' and 'file_name'")
+            key = str(_unique_id(image["id"], image_ids, index, path, "images"))
+            if not isinstance(image["file_name"], str):
+                raise DataError(path, f"{where}.file_name", "must be a string")
+            for name in ("height", "width"):
+                if image.get(name) is not None:
+                    _whole_number(image[name], path, f"{where}.{name}", minimum=1)
+            images[key] = {**image, "_index": index}
         annotations: dict[str, list[tuple[int, dict[str, Any]]]] = {key: [] for key in images}
+        annotation_ids: dict[int, int] = {}
         for index, annotation in enumerate(data["annotations"]):
-            key = str(annotation.get("image_id")) if isinstance(annotation, dict) else None
+            where = f"annotations[{index}]"
+            if not isinstance(annotation, dict):
+                raise DataError(path, where, "must be an object")
+            if "id" in annotation:
+                _unique_id(annotation["id"], annotation_ids, index, path, "annotations")
+            key = str(_whole_number(annotation.get("image_id"), path, f"{where}.image_id"))
             if key not in annotations:
-                raise DataError(path, f"annotations[{index}].image_id", "names no image")
+                raise DataError(path, f"{where}.image_id", f"{key} names no image")
             annotations[key].append((index, annotation))
+        category_ids: dict[int, int] = {}
+        for index, category in enumerate(data["categories"]):
+            where = f"categories[{index}]"
+            if not isinstance(category, dict) or "id" not in category:
+                raise DataError(path, where, "needs an 'id'")
+            _unique_id(category["id"], category_ids, index, path, "categories")
+            if "name" in category and not isinstance(category["name"], str):
+                raise DataError(path, f"{where}.name", "must be a string")
         self._index = {
             "images": images,
             "annotations": annotations,
@@ -219,11 +323,15 @@ class COCOReader(Reader):
             mask = decode_segmentation(
                 annotation.get("segmentation"), height, width, file=path, where=spot
             )
-            if annotation.get("iscrowd"):
+            if _whole_number(annotation.get("iscrowd", 0), path, f"{spot}.iscrowd", minimum=0):
                 ignore |= mask
                 continue
             category = annotation.get("category_id")
-            if category not in classes:
+            if (
+                not isinstance(category, int)
+                or isinstance(category, bool)
+                or category not in classes
+            ):
                 raise DataError(path, f"{spot}.category_id", f"{category!r} is not a category")
             if not mask.any():
                 sample.warnings.append(DataWarning(str(path), spot, "empty mask", "empty_mask"))
@@ -232,8 +340,8 @@ class COCOReader(Reader):
                 Instance(
                     mask=mask,
                     class_id=classes[category],
-                    grasps=as_grasps(
-                        annotation.get("grasps"), file=str(path), field_name=f"{spot}.grasps"
+                    grasps=_grasps(
+                        annotation.get("grasps"), path, f"{spot}.grasps", (height, width)
                     ),
                     attributes={"coco_id": annotation.get("id"), "category_id": category},
                 )
@@ -242,9 +350,9 @@ class COCOReader(Reader):
         semantic = sample.semantic_from_instances()
         semantic[ignore] = IGNORE_INDEX
         sample.semantic = semantic
-        sample.grasps = as_grasps(image.get("grasps"), file=str(path), field_name=f"{where}.grasps")
-        sample.negative_grasps = as_grasps(
-            image.get("negative_grasps"), file=str(path), field_name=f"{where}.negative_grasps"
+        sample.grasps = _grasps(image.get("grasps"), path, f"{where}.grasps", (height, width))
+        sample.negative_grasps = _grasps(
+            image.get("negative_grasps"), path, f"{where}.negative_grasps", (height, width)
         )
         return sample
 

@@ -12,8 +12,12 @@ Format-agnostic: it knows only the `Reader` / `Writer` contract of `semgrasp.dat
   the journal lists and converts the rest; the result equals an uninterrupted run (writers
   are deterministic, aggregate files are written once from all parts in item order). The
   journal is deleted when the conversion finishes.
-* Safe: a non-empty destination is refused unless ``overwrite`` (its contents are deleted) or
-  ``resume``; a destination that is, holds or lies inside the source is refused.
+* Safe: the destination is claimed with `semgrasp.ownership.output_folder` (one writer at a
+  time; a non-empty destination is refused unless ``resume``, or ``overwrite``, which deletes
+  only what semgrasp wrote there); a destination that is, holds or lies inside the source is
+  refused; item names that are not one plain, UTF-8 file name are skipped with the reason.
+* Watchful: a worker process that dies stops the run at once (`WorkerDied`, naming the
+  unfinished items); ``resume`` finishes them.
 * Honest: a bad item is skipped with its reason (or, with ``strict``, stops the run before the
   aggregate files are written; fix it and resume); warnings and the contents the target format
   cannot hold are reported in the `ConvertSummary`.
@@ -41,7 +45,9 @@ from semgrasp.datasets.formats import (
     reader_class,
     writer_class,
 )
-from semgrasp.errors import DataError, SemgraspError
+from semgrasp.errors import DataError, SemgraspError, printable
+from semgrasp.ownership import LEDGER, output_folder
+from semgrasp.paths import check_name
 
 JOURNAL = ".semgrasp-convert"
 Progress = Callable[[int, int], None]
@@ -135,8 +141,17 @@ def parallel_map(
     return _PoolResults(function, items, workers, state, spawn)
 
 
+class WorkerDied(SemgraspError):
+    """A worker process ended without returning (killed, out of memory, a crash in C code)."""
+
+
 class _PoolResults:
-    """The in-order results of a worker pool; `close()` (or exhaustion) stops the workers."""
+    """The in-order results of a worker pool; `close()` (or exhaustion) stops the workers.
+
+    A worker that dies makes the next result raise `WorkerDied` at once (a
+    `concurrent.futures` pool notices a lost process; `multiprocessing.Pool` would wait for
+    its result forever).
+    """
 
     def __init__(
         self,
@@ -146,25 +161,37 @@ class _PoolResults:
         state: dict,
         spawn: bool = False,
     ) -> None:
-        self._pool = _context(spawn).Pool(
-            workers, initializer=_initialise, initargs=(state, workers)
+        from concurrent.futures import ProcessPoolExecutor
+
+        self._pool = ProcessPoolExecutor(
+            workers, mp_context=_context(spawn), initializer=_initialise, initargs=(state, workers)
         )
         chunk = max(1, min(8, len(items) // (workers * 8)))
-        self._results = self._pool.imap(function, items, chunksize=chunk)
+        self._results = self._pool.map(function, items, chunksize=chunk)
 
     def __iter__(self) -> Iterator[Any]:
         return self
 
     def __next__(self) -> Any:
+        from concurrent.futures.process import BrokenProcessPool
+
         try:
             return next(self._results)
+        except BrokenProcessPool:
+            self.close()
+            raise WorkerDied(
+                "a worker process died before finishing its items (killed, or out of memory)"
+            ) from None
         except BaseException:
             self.close()
             raise
 
     def close(self) -> None:
-        self._pool.terminate()
-        self._pool.join()
+        # Stop the workers now, not after their current items (``shutdown`` alone would wait).
+        for process in list((getattr(self._pool, "_processes", None) or {}).values()):
+            if process.is_alive():
+                process.terminate()
+        self._pool.shutdown(wait=True, cancel_futures=True)
 
 
 def _describe(error: BaseException) -> str:
@@ -235,14 +262,13 @@ def _job(
     )
 
 
-def _prepare_dest(dest: Path, job: dict[str, Any], *, overwrite: bool, resume: bool) -> dict:
-    """Make `dest` ready; returns the parts already done ({stem: (item, part)})."""
+def _prepare_dest(dest: Path, job: dict[str, Any], *, resume: bool) -> dict:
+    """Start the journal of `dest` (claimed by `output_folder`: empty, or cleared of what
+    semgrasp wrote) or, with `resume`, read it; returns the parts already done
+    ({stem: (item, part)})."""
     journal = dest / JOURNAL
-    occupied = dest.exists() and any(dest.iterdir())
-    if dest.exists() and not dest.is_dir():
-        raise SemgraspError(f"the destination {dest} is a file, not a folder")
     done: dict[str, tuple[str, dict[str, Any]]] = {}
-    if occupied and resume:
+    if resume and any(path.name != LEDGER for path in dest.iterdir()):
         job_file = journal / "job.json"
         if not job_file.is_file():
             raise SemgraspError(
@@ -264,17 +290,6 @@ def _prepare_dest(dest: Path, job: dict[str, Any], *, overwrite: bool, resume: b
             except (OSError, ValueError, KeyError):
                 part_file.unlink()  # unreadable: that sample is converted again
         return done
-    if occupied and not overwrite:
-        raise SemgraspError(
-            f"the destination {dest} is not empty; pass --overwrite to replace its contents "
-            "or --resume to continue an interrupted conversion"
-        )
-    if occupied:
-        for child in dest.iterdir():
-            if child.is_dir() and not child.is_symlink():
-                shutil.rmtree(child)
-            else:
-                child.unlink()
     (journal / "parts").mkdir(parents=True, exist_ok=True)
     atomic_write_json(journal / "job.json", job)
     return done
@@ -339,20 +354,16 @@ def convert(
         class_names=list(class_names),
         workers=max(1, workers),
     )
-    job = _job(
-        source, from_format, to_format, labels, read_options, write_options, class_names, items
-    )
-    if job_extra:
-        job["extra"] = json.loads(json.dumps(job_extra, default=str))
-    done = _prepare_dest(dest, job, overwrite=overwrite, resume=resume)
-    writer.prepare()
-    journal = dest / JOURNAL / "parts"
-
-    stem_of: dict[str, str] = {}
+    stem_of: dict[str, str] = {}  # the items that will be converted, and their stems
     first_item: dict[str, str] = {}
-    todo: list[str] = []
     for item in items:
-        stem = reader.stem(item)
+        try:
+            if printable(item) != item:  # a file or folder name that is not UTF-8
+                raise DataError(printable(item), None, "the path is not valid UTF-8; rename it")
+            stem = check_name(reader.stem(item), file=item, field="stem")
+        except DataError as error:
+            summary.skipped.append(Skipped(printable(item), f"{error}; not converted"))
+            continue
         if stem in first_item:
             summary.skipped.append(
                 Skipped(item, f"duplicate stem {stem!r} (also {first_item[stem]}); not converted")
@@ -360,35 +371,71 @@ def convert(
             continue
         first_item[stem] = item
         stem_of[item] = stem
-        if stem in done and done[stem][0] == item:
-            summary.resumed += 1
-        else:
-            todo.append(item)
-    state = {"reader": reader, "writer": writer, "journal": journal}
-    results = parallel_map(_convert_one, todo, workers=workers, state=state)
-    try:
-        if progress:
-            progress(summary.resumed, len(stem_of))
-        for item, part, reason, warnings in results:
-            summary.warnings.extend(warnings)
-            if reason is not None:
-                summary.skipped.append(Skipped(item, reason))
-                if strict:
-                    summary.stopped = True
-                    break
+    job = _job(
+        source,
+        from_format,
+        to_format,
+        labels,
+        read_options,
+        write_options,
+        class_names,
+        list(stem_of),
+    )
+    if job_extra:
+        job["extra"] = json.loads(json.dumps(job_extra, default=str))
+    with output_folder(
+        dest, overwrite=overwrite, resume=resume, resumable=True, what="the destination"
+    ):
+        done = _prepare_dest(dest, job, resume=resume)
+        writer.prepare()
+        journal = dest / JOURNAL / "parts"
+        todo: list[str] = []
+        for item, stem in stem_of.items():
+            if stem in done and done[stem][0] == item:
+                summary.resumed += 1
             else:
-                done[stem_of[item]] = (item, part)
-                summary.converted += 1
+                todo.append(item)
+        state = {"reader": reader, "writer": writer, "journal": journal}
+        results = parallel_map(_convert_one, todo, workers=workers, state=state)
+        finished: set[str] = set()
+        try:
             if progress:
-                progress(summary.resumed + summary.converted, len(stem_of))
-    finally:
-        results.close()
-    if not summary.stopped:
-        parts = [(stem_of[i], done[stem_of[i]][1]) for i in items if stem_of.get(i) in done]
-        summary.files = [str(path) for path in writer.finish(parts)]
-        shutil.rmtree(dest / JOURNAL, ignore_errors=True)
+                progress(summary.resumed, len(stem_of))
+            for item, part, reason, warnings in _finishing(results, todo, finished):
+                finished.add(item)
+                summary.warnings.extend(warnings)
+                if reason is not None:
+                    summary.skipped.append(Skipped(item, reason))
+                    if strict:
+                        summary.stopped = True
+                        break
+                else:
+                    done[stem_of[item]] = (item, part)
+                    summary.converted += 1
+                if progress:
+                    progress(summary.resumed + summary.converted, len(stem_of))
+        finally:
+            results.close()
+        if not summary.stopped:
+            parts = [(stem_of[i], done[stem_of[i]][1]) for i in items if stem_of.get(i) in done]
+            summary.files = [str(path) for path in writer.finish(parts)]
+            shutil.rmtree(dest / JOURNAL, ignore_errors=True)
     summary.seconds = time.perf_counter() - started
     return summary
+
+
+def _finishing(results: Iterable[Any], todo: list[str], finished: set[str]) -> Iterator[Any]:
+    """`results`, with a dead worker reported as the items still unfinished."""
+    try:
+        yield from results
+    except WorkerDied as error:
+        unfinished = [item for item in todo if item not in finished]
+        shown = ", ".join(printable(item) for item in unfinished[:5])
+        more = " …" if len(unfinished) > 5 else ""
+        raise WorkerDied(
+            f"{error}; {len(unfinished)} item(s) unfinished ({shown}{more}); what is done is "
+            "kept: rerun with --resume to finish"
+        ) from None
 
 
 def iter_samples(

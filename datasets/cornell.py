@@ -28,6 +28,7 @@ from typing import Any
 import numpy as np
 
 from semgrasp.atomic import atomic_write_text
+from semgrasp.datasets.coordinates import absurd_points
 from semgrasp.datasets.formats import Option, Reader, Writer
 from semgrasp.datasets.sample import BACKGROUND, DataWarning, Sample, as_grasps
 from semgrasp.errors import DataError
@@ -43,14 +44,19 @@ _NUMBER = re.compile(r"^[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?$|^[+-]?(nan|inf)$"
 
 
 def read_rectangles(
-    path: str | os.PathLike[str], *, problems: list[DataWarning] | None = None
+    path: str | os.PathLike[str],
+    *,
+    problems: list[DataWarning] | None = None,
+    size: tuple[int, int] | None = None,
 ) -> np.ndarray:
     """(N, 5) grasps from a Cornell rectangle file (four ``x y`` lines per rectangle).
 
     A rectangle with a NaN (or infinite) coordinate is dropped whole; each drop is reported as
     a `DataWarning` appended to `problems`, or as a Python warning when `problems` is None.
     Blank lines are ignored; a line that is not two numbers, or a count of lines that is not a
-    multiple of four, is a `DataError` naming the line.
+    multiple of four, is a `DataError` naming the line. With the image `size` (height,
+    width), a corner absurdly far outside the image (`semgrasp.datasets.coordinates`) is a
+    `DataError` naming its line.
     """
     try:
         text = Path(path).read_text(encoding="utf-8")
@@ -79,6 +85,13 @@ def read_rectangles(
             warnings.warn(f"{path}: {reason}", UserWarning, stacklevel=2)
         else:
             problems.append(DataWarning(str(path), f"line {first}", reason, "degenerate"))
+    if size is not None:
+        from semgrasp.datasets.coordinates import check_points
+
+        absurd = absurd_points(corners, size).any(axis=1) & finite
+        if absurd.any():
+            index = int(np.flatnonzero(absurd)[0])
+            check_points(corners[index], size=size, file=path, field=f"line {lines[4 * index]}")
     from semgrasp.geometry import from_corners
 
     return from_corners(corners[finite], file=str(path))
@@ -144,6 +157,8 @@ def read_point_cloud(path: str | os.PathLike[str]) -> tuple[np.ndarray, np.ndarr
     index = table[:, fields.index("index")]
     if not np.all(np.isfinite(index)) or np.any(index < 0) or np.any(index != np.rint(index)):
         raise DataError(path, "index", "pixel indices must be non-negative integers")
+    if index.size and index.max() >= 2**53:
+        raise DataError(path, "index", f"pixel index {index.max():.4g} is absurd")
     return xyz, index.astype(np.int64)
 
 
@@ -188,9 +203,14 @@ def depth_from_point_cloud(
         values = xyz[:, 2] / 1000.0
     else:
         raise DataError(None, "pcd_depth", f"must be 'distance' or 'z', got {measure!r}")
-    depth = np.zeros(height * width, dtype=np.float32)
-    depth[index] = np.where(np.isfinite(values), values, 0.0)
-    return inpaint_depth(depth.reshape(height, width))
+    try:
+        depth = np.zeros(height * width, dtype=np.float32)
+        depth[index] = np.where(np.isfinite(values), values, 0.0)
+        return inpaint_depth(depth.reshape(height, width))
+    except MemoryError:
+        raise DataError(
+            path, None, f"not enough memory to make a {width}x{height} depth map from it"
+        ) from None
 
 
 # --- the dataset ---------------------------------------------------------------------------
@@ -265,7 +285,8 @@ class CornellReader(Reader):
         return self._objects
 
     def read(self, item: str) -> Sample:
-        image_path = self.source / f"{item}{IMAGE_SUFFIX}"
+        listed = self.source / f"{item}{IMAGE_SUFFIX}"
+        image_path = self.confined(listed)
         stem = self.stem(item)
         height, width = read_image_size(image_path, max_pixels=self.max_pixels)
         sample = Sample(
@@ -276,26 +297,30 @@ class CornellReader(Reader):
         )
         depth_mode = self.options["depth"]
         if depth_mode == "tiff":
-            depth_path = _sibling(image_path, DEPTH_SUFFIX)
+            depth_path = self.confined(_sibling(listed, DEPTH_SUFFIX))
             if depth_path.is_file():
                 sample.depth = read_depth(depth_path, max_pixels=self.max_pixels)
         elif depth_mode == "pcd":
-            cloud = _sibling(image_path, ".txt")
+            cloud = self.confined(_sibling(listed, ".txt"))
             if not cloud.is_file():
                 raise DataError(cloud, None, "point cloud not found (needed by --from cornell-pcd)")
             sample.depth = depth_from_point_cloud(
                 cloud, (height, width), measure=self.options["pcd_depth"]
             )
-        positives = _sibling(image_path, POSITIVE_SUFFIX)
+        positives = self.confined(_sibling(listed, POSITIVE_SUFFIX))
         if positives.is_file():
-            sample.grasps = read_rectangles(positives, problems=sample.warnings)
+            sample.grasps = read_rectangles(
+                positives, problems=sample.warnings, size=(height, width)
+            )
         else:
             sample.warnings.append(
                 DataWarning(str(positives), None, "no positive rectangle file", "other")
             )
-        negatives = _sibling(image_path, NEGATIVE_SUFFIX)
+        negatives = self.confined(_sibling(listed, NEGATIVE_SUFFIX))
         if negatives.is_file():
-            sample.negative_grasps = read_rectangles(negatives, problems=sample.warnings)
+            sample.negative_grasps = read_rectangles(
+                negatives, problems=sample.warnings, size=(height, width)
+            )
         known = self.objects().get(stem)
         if known is not None:
             sample.meta["object_id"], sample.meta["category"] = known

@@ -24,9 +24,11 @@ Reader (subclass `Reader`)
     may scan every item once (it is called in the main process before workers start, and the
     result is cached on the reader, which is then sent to the workers).
     ``read(item) -> Sample``: one sample, or `DataError` naming file, field and reason. A
-    reader never draws outside the image, never follows a data path out of the dataset root
-    (`semgrasp.paths.resolve_data_path`) and reports recoverable oddities (clipped points,
-    self-intersecting polygons) as `DataWarning`s in ``sample.warnings``.
+    reader never draws outside the image, never opens a file outside the dataset root, by a
+    path in the data or a symbolic link (`semgrasp.paths.resolve_data_path` for paths read
+    from data files, `Reader.confined` for the files it finds), never accepts a non-finite
+    or absurd coordinate (`semgrasp.datasets.coordinates`) and reports recoverable oddities
+    (clipped points, self-intersecting polygons) as `DataWarning`s in ``sample.warnings``.
     ``dataset_problems(stems) -> list[DataWarning]`` (optional): problems of the dataset as a
     whole that no single item shows (split files naming missing stems); used by ``check``.
 
@@ -219,6 +221,22 @@ class Reader:
 
     def stem(self, item: str) -> str:
         return Path(item).stem
+
+    @property
+    def root(self) -> Path:
+        """The folder no data path may leave: the source folder (or a source file's folder)."""
+        return self.source if self.source.is_dir() else self.source.parent
+
+    def confined(self, path: str | Path, *, root: Path | None = None) -> Path:
+        """`path` (a file of the dataset about to be opened), unchanged when it, resolved with
+        its symbolic links, lies inside `root` (default `self.root`); else `DataError`, unless
+        the user passed ``--allow-outside-root``."""
+        from semgrasp.paths import data_file
+
+        data_file(
+            path, root=self.root if root is None else root, allow_escape=self.allow_outside_root
+        )
+        return Path(path)
 
     def class_names(self) -> list[str]:
         """The dataset's classes, computed once by `_find_class_names` and cached."""

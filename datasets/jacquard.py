@@ -21,6 +21,7 @@ from typing import Any
 import numpy as np
 
 from semgrasp.atomic import atomic_write_text
+from semgrasp.datasets.coordinates import check_grasps
 from semgrasp.datasets.formats import Option, Reader, Writer
 from semgrasp.datasets.sample import BACKGROUND, DataWarning, Instance, Sample, as_grasps
 from semgrasp.errors import DataError
@@ -114,7 +115,7 @@ class JacquardReader(Reader):
 
     def read(self, item: str) -> Sample:
         base = self.source / item
-        image_path = Path(f"{base}{RGB_SUFFIX}")
+        image_path = self.confined(f"{base}{RGB_SUFFIX}")
         stem = self.stem(item)
         height, width = read_image_size(image_path, max_pixels=self.max_pixels)
         sample = Sample(
@@ -128,13 +129,14 @@ class JacquardReader(Reader):
         if object_hash:
             sample.meta["object_id"] = object_hash
             sample.meta["view"] = view
-        grasps_path = Path(f"{base}{GRASPS_SUFFIX}")
+        grasps_path = self.confined(f"{base}{GRASPS_SUFFIX}")
         grasps = as_grasps(None)
         if grasps_path.is_file():
             grasps = read_jacquard_grasps(grasps_path)
+            check_grasps(grasps, size=(height, width), file=grasps_path, field="grasps")
         else:
             sample.warnings.append(DataWarning(str(grasps_path), None, "no grasp file", "other"))
-        mask_path = Path(f"{base}{MASK_SUFFIX}")
+        mask_path = self.confined(f"{base}{MASK_SUFFIX}")
         if mask_path.is_file():
             pixels = read_image(mask_path, max_pixels=self.max_pixels)
             mask = pixels.max(axis=2) > 127
@@ -144,7 +146,7 @@ class JacquardReader(Reader):
         else:
             sample.grasps = grasps
         if self.options["depth"] != "none":
-            depth_path = Path(f"{base}{DEPTH_SUFFIXES[self.options['depth']]}")
+            depth_path = self.confined(f"{base}{DEPTH_SUFFIXES[self.options['depth']]}")
             if depth_path.is_file():
                 sample.depth = read_depth(depth_path, max_pixels=self.max_pixels)
         sample.validate()

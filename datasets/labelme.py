@@ -35,6 +35,7 @@ from typing import Any
 import numpy as np
 
 from semgrasp.atomic import atomic_write_json
+from semgrasp.datasets.coordinates import check_points, json_numbers
 from semgrasp.datasets.formats import (
     Option,
     Reader,
@@ -99,28 +100,27 @@ def load_json(path: Path) -> dict[str, Any]:
         ) from None
     if not isinstance(data, dict):
         raise DataError(path, None, "a LabelMe file must hold a JSON object")
-    shapes = data.get("shapes", [])
+    shapes = data.setdefault("shapes", [])
     if not isinstance(shapes, list) or not all(isinstance(s, dict) for s in shapes):
         raise DataError(path, "shapes", "must be a list of shape objects")
     return data
 
 
-def _points(shape: dict[str, Any], path: Path, where: str) -> np.ndarray:
-    try:
-        points = np.asarray(shape.get("points", []), dtype=np.float64)
-    except (TypeError, ValueError):
-        raise DataError(path, f"{where}.points", "must be a list of [x, y] numbers") from None
-    if points.size == 0:
-        points = points.reshape(0, 2)
-    if points.ndim != 2 or points.shape[1] != 2:
-        raise DataError(path, f"{where}.points", f"must be [x, y] pairs, got shape {points.shape}")
-    if not np.isfinite(points).all():
-        raise DataError(path, f"{where}.points", "holds NaN or infinite coordinates")
-    return points
+def _points(shape: dict[str, Any], path: Path, where: str, size: tuple[int, int]) -> np.ndarray:
+    """(N, 2) points of a shape: JSON numbers, finite, not absurdly far outside the image."""
+    field = f"{where}.points"
+    raw = shape.get("points", [])
+    if not isinstance(raw, list) or not all(isinstance(p, list) and len(p) == 2 for p in raw):
+        raise DataError(path, field, "must be a list of [x, y] pairs")
+    points = json_numbers(raw, file=path, field=field, shape=(-1, 2))
+    return check_points(points, size=size, file=path, field=field)
 
 
-def decode_mask_patch(encoded: Any, path: Path, where: str) -> np.ndarray:
-    """The bool patch of a ``mask`` shape (base64 PNG)."""
+def decode_mask_patch(
+    encoded: Any, path: Path, where: str, max_pixels: int = 100_000_000
+) -> np.ndarray:
+    """The bool patch of a ``mask`` shape (base64 PNG), at most `max_pixels` pixels (checked
+    before the pixels are decoded)."""
     from PIL import Image
 
     if not isinstance(encoded, str) or not encoded:
@@ -128,10 +128,13 @@ def decode_mask_patch(encoded: Any, path: Path, where: str) -> np.ndarray:
     try:
         data = base64.b64decode(encoded, validate=True)
         with Image.open(io.BytesIO(data)) as image:
-            if image.width * image.height > 100_000_000:
-                raise ValueError(f"patch of {image.width}x{image.height} pixels is too large")
+            if image.width * image.height > max_pixels:
+                raise ValueError(
+                    f"a {image.width}x{image.height} patch is larger than the image "
+                    f"({max_pixels} pixels)"
+                )
             return np.asarray(image.convert("L")) > 0
-    except (binascii.Error, OSError, ValueError) as error:
+    except (binascii.Error, OSError, ValueError, Image.DecompressionBombError) as error:
         raise DataError(path, f"{where}.mask", f"the patch does not decode ({error})") from None
 
 
@@ -286,7 +289,7 @@ class LabelMeReader(Reader):
         return Sample(stem=stem, image_file=image_file, image_size=size, source=str(path))
 
     def read(self, item: str) -> Sample:
-        path = self.source / item
+        path = self.confined(self.source / item)
         data = load_json(path)
         sample = self._image(data, path)
         height, width = sample.size
@@ -307,7 +310,7 @@ class LabelMeReader(Reader):
         grasp_shapes: list[tuple[str, dict[str, Any], np.ndarray]] = []
         for index, shape in enumerate(data["shapes"]):
             where = f"shapes[{index}]"
-            label, shape_type, points = self._parse_shape(shape, path, where)
+            label, shape_type, points = self._parse_shape(shape, path, where, (height, width))
             grasp_kind = self._grasp_kind(shape)
             if grasp_kind is not None:
                 if len(points) != 4 or shape_type not in ("polygon", "oriented_rectangle"):
@@ -355,8 +358,11 @@ class LabelMeReader(Reader):
         return sample
 
     @staticmethod
-    def _parse_shape(shape: dict[str, Any], path: Path, where: str) -> tuple[str, str, np.ndarray]:
-        """(label, shape type, (N, 2) points) of a shape, or `DataError`."""
+    def _parse_shape(
+        shape: dict[str, Any], path: Path, where: str, size: tuple[int, int]
+    ) -> tuple[str, str, np.ndarray]:
+        """(label, shape type, (N, 2) points) of a shape in an image of `size` (height, width),
+        or `DataError`."""
         label = shape.get("label")
         if not isinstance(label, str):
             raise DataError(path, f"{where}.label", "must be a string")
@@ -370,7 +376,7 @@ class LabelMeReader(Reader):
                 "'points' shapes are unconnected points and cannot be rasterised; "
                 "change them to 'point' or 'polygon' shapes",
             )
-        return label, shape_type, _points(shape, path, where)
+        return label, shape_type, _points(shape, path, where, size)
 
     def _class_id(self, label: str, path: Path, where: str) -> int:
         if label == IGNORE:
@@ -421,7 +427,9 @@ class LabelMeReader(Reader):
             )
         if shape_type == "polygon":
             self._check_polygon(points, path, where, sample.warnings)
-        patch = decode_mask_patch(shape.get("mask"), path, where) if shape_type == "mask" else None
+        patch = None
+        if shape_type == "mask":
+            patch = decode_mask_patch(shape.get("mask"), path, where, height * width)
         mask = rasterise_shape(shape_type, points, (height, width), patch)
         if not mask.any():
             sample.warnings.append(

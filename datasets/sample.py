@@ -201,9 +201,14 @@ class Sample:
             )
 
     def validate(self) -> None:
-        """Check shapes, dtypes and class ids agree; raise `DataError` naming the field."""
+        """Check the stem is a safe file name, shapes, dtypes and class ids agree and grasps
+        are finite and not absurd; raise `DataError` naming the field."""
+        from semgrasp.datasets.coordinates import check_grasps
+        from semgrasp.paths import check_name
+
         height, width = self.size
         where = self.source
+        check_name(self.stem, file=where, field="stem")
         if self.image is not None and (
             self.image.dtype != np.uint8 or self.image.ndim != 3 or self.image.shape[2] != 3
         ):
@@ -241,6 +246,9 @@ class Sample:
                     f"instances[{index}].class_id",
                     f"{instance.class_id} is not a class (1..{len(self.class_names) - 1})",
                 )
-            as_grasps(instance.grasps, file=where, field_name=f"instances[{index}].grasps")
-        as_grasps(self.grasps, file=where)
-        as_grasps(self.negative_grasps, file=where, field_name="negative_grasps")
+            name = f"instances[{index}].grasps"
+            grasps = as_grasps(instance.grasps, file=where, field_name=name)
+            check_grasps(grasps, size=(height, width), file=where, field=name)
+        for name in ("grasps", "negative_grasps"):
+            grasps = as_grasps(getattr(self, name), file=where, field_name=name)
+            check_grasps(grasps, size=(height, width), file=where, field=name)

@@ -243,7 +243,7 @@ def cornell_stem(image_id: str | int) -> str:
     match = _CORNELL_STEM.match(text)
     if match:
         return f"pcd{int(match.group(1)):04d}"
-    return f"pcd{int(text):04d}" if text.isdigit() else text
+    return f"pcd{int(text):04d}" if re.fullmatch(r"[0-9]+", text) else text  # not "²"
 
 
 def read_z_table(path: str | os.PathLike[str]) -> dict[str, tuple[str, str]]:

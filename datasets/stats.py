@@ -8,7 +8,6 @@ items are listed, not counted (run ``semgrasp check`` for the reasons in full).
 
 from __future__ import annotations
 
-import csv
 import os
 from collections import Counter
 from dataclasses import dataclass, field
@@ -21,7 +20,7 @@ from semgrasp.datasets.check import detect_format
 from semgrasp.datasets.convert import iter_samples, reader_state
 from semgrasp.datasets.formats import reader_class
 from semgrasp.datasets.sample import IGNORE, IGNORE_INDEX
-from semgrasp.errors import DataError
+from semgrasp.errors import DataError, printable
 
 COLUMNS = ("class_id", "class", "images", "instances", "pixels", "pixel_share")
 
@@ -77,8 +76,11 @@ def _count_one(item: str) -> dict[str, Any]:
     reader = reader_state()
     try:
         sample = reader.read(item)
+        sample.validate()
     except DataError as error:
         return {"error": str(error)}
+    except Exception as error:  # a broken file can upset a decoder in unplanned ways
+        return {"error": printable(f"{reader.source / item}: {type(error).__name__}: {error}")}
     semantic = sample.semantic if sample.semantic is not None else sample.semantic_from_instances()
     values, counts = np.unique(semantic, return_counts=True)
     pixels = {int(v): int(c) for v, c in zip(values, counts, strict=True)}
@@ -121,12 +123,12 @@ def dataset_stats(
 
 
 def write_csv(stats: DatasetStats, path: str | os.PathLike[str]) -> Path:
-    from semgrasp.atomic import atomic_open
+    """The per-class table as CSV (class names from the data go through `semgrasp.csv_safe`:
+    a name that would run as a spreadsheet formula gets a leading ``'``)."""
+    from semgrasp.atomic import atomic_write_text
+    from semgrasp.csv_safe import csv_text
 
-    with atomic_open(path, "w") as handle:
-        writer = csv.DictWriter(handle, fieldnames=COLUMNS, lineterminator="\n")
-        writer.writeheader()
-        writer.writerows(stats.rows())
+    atomic_write_text(path, csv_text(COLUMNS, stats.rows()))
     return Path(path)
 
 

@@ -36,6 +36,7 @@ from semgrasp.datasets.image_output import write_sample_image
 from semgrasp.datasets.sample import BACKGROUND, IGNORE_INDEX, DataWarning, Instance, Sample
 from semgrasp.errors import DataError
 from semgrasp.image_io import read_image_size, write_image
+from semgrasp.paths import check_name
 
 VOC_CLASSES = (
     BACKGROUND,
@@ -126,14 +127,15 @@ class VOCReader(Reader):
     OPTIONS = (Option("split", "read only the stems of ImageSets/Segmentation/<split>.txt"),)
 
     def split_file(self, split: str) -> Path:
+        check_name(split, field="split")
         return self.source / "ImageSets" / "Segmentation" / f"{split}.txt"
 
     def split_stems(self, split: str) -> list[str]:
         """The stems listed in ``ImageSets/Segmentation/<split>.txt``, in file order."""
-        path = self.split_file(split)
+        path = self.confined(self.split_file(split))
         try:
             lines = path.read_text(encoding="utf-8").split()
-        except OSError as error:
+        except (OSError, UnicodeDecodeError) as error:
             raise DataError(path, None, f"cannot read the split file ({error})") from None
         return list(dict.fromkeys(lines))
 
@@ -157,9 +159,10 @@ class VOCReader(Reader):
         return list(VOC_CLASSES)
 
     def read(self, item: str) -> Sample:
-        stem = item
-        image_file = self.source / "JPEGImages" / f"{stem}.jpg"
-        class_file = self.source / "SegmentationClass" / f"{stem}.png"
+        split = self.options["split"]
+        stem = check_name(item, file=self.split_file(split) if split else None, field="stem")
+        image_file = self.confined(self.source / "JPEGImages" / f"{stem}.jpg")
+        class_file = self.confined(self.source / "SegmentationClass" / f"{stem}.png")
         if not image_file.is_file():
             raise DataError(image_file, None, "image file not found")
         if not class_file.is_file():
@@ -183,7 +186,7 @@ class VOCReader(Reader):
                 f"label value(s) {unknown} are not classes of class_names.txt "
                 f"(0..{len(class_names) - 1}, 255 void)",
             )
-        object_file = self.source / "SegmentationObject" / f"{stem}.png"
+        object_file = self.confined(self.source / "SegmentationObject" / f"{stem}.png")
         objects = None
         if object_file.is_file():
             objects = read_label_png(object_file, max_pixels=self.max_pixels)

@@ -19,24 +19,26 @@ A segmentation row takes FPS, params and FLOPs from the newest ``bench.model`` r
 same builder and the same builder options as the checkpoint's (none: the cells stay empty).
 Rows keep fractions as the records do; the writers show percentages. Reference rows come from
 ``reference_results.yaml`` (packaged beside this module) and stay in their own list, marked
-with the paper, table, hardware and data. A record of another kind is listed as skipped; a
-record of a known kind that lacks a field is a `DataError` naming the file and the field.
+with the paper, table, hardware and data. A record of another kind, and a file under a folder
+that `semgrasp.records.read_record` refuses, is listed as skipped with the reason; a record of
+a known kind that lacks a field, or holds a value of the wrong type there, is a `DataError`
+naming the file and the field.
 """
 
 from __future__ import annotations
 
-import json
 import math
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
 from typing import Any
 
-from semgrasp.errors import DataError
+from semgrasp.errors import DataError, printable
 from semgrasp.eval.intervals import wilson_interval
+from semgrasp.eval.record_metrics import checked, count, grasp_split_kind, metric_value, number
 from semgrasp.eval.record_metrics import field as record_field
-from semgrasp.eval.record_metrics import grasp_split_kind, metric_value, number
+from semgrasp.records import read_record
 
 
 @dataclass(frozen=True)
@@ -86,31 +88,33 @@ REFERENCE_COLUMNS = [
 def collect_records(
     paths: Sequence[str | Path],
 ) -> tuple[list[LoadedRecord], list[tuple[str, str]]]:
-    """Records under `paths` (folders walked for ``*.json``, sorted) and the JSON files found
-    there that are not records. A file named directly must be a record."""
+    """Records under `paths` (folders walked for ``*.json``, sorted) and, with the reason, the
+    JSON files found there that `read_record` refuses. A file named directly must be a
+    record: its refusal is the error. Labels are `printable` (a file name that is not UTF-8
+    shows U+FFFD)."""
     records: list[LoadedRecord] = []
     skipped: list[tuple[str, str]] = []
     for given in paths:
         root = Path(given)
         if root.is_dir():
             files = [
-                (p, p.relative_to(root).as_posix(), False) for p in sorted(root.rglob("*.json"))
+                (p, printable(p.relative_to(root).as_posix()), False)
+                for p in sorted(root.rglob("*.json"))
+                if not p.is_dir()
             ]
         elif root.is_file():
-            files = [(root, root.name, True)]
+            files = [(root, printable(root.name), True)]
         else:
             raise DataError(root, None, "no such file or folder")
         for path, label, named in files:
             try:
-                document = json.loads(path.read_text(encoding="utf-8"))
-            except (OSError, UnicodeDecodeError, ValueError) as error:
-                raise DataError(path, None, f"not a readable JSON record ({error})") from None
-            if not isinstance(document, dict) or not isinstance(document.get("kind"), str):
+                records.append(LoadedRecord(path, label, read_record(path)))
+            except DataError as error:
                 if named:
-                    raise DataError(path, "kind", "missing: not a semgrasp record")
-                skipped.append((label, "not a semgrasp record (no 'kind')"))
-                continue
-            records.append(LoadedRecord(path, label, document))
+                    raise
+                skipped.append(
+                    (label, f"{error.field}: {error.reason}" if error.field else error.reason)
+                )
     return records, skipped
 
 
@@ -143,12 +147,36 @@ def _data_label(data: Any, split: Any = None) -> str:
     return f"{name} / {split}" if split else name
 
 
-def _get(record: LoadedRecord, path: str) -> Any:
-    return record_field(record.record, path, str(record.path))
+def _get(record: LoadedRecord, path: str, shape: type | None = None) -> Any:
+    return record_field(record.record, path, str(record.path), shape)
+
+
+def _optional(record: LoadedRecord, path: str, shape: type) -> Any:
+    """The `shape` (Mapping or list) at `path`; None where the record lacks it or has null."""
+    return record_field(record.record, path, str(record.path), shape, default=None)
 
 
 def _num(record: LoadedRecord, path: str) -> float | None:
     return number(_get(record, path), str(record.path), path)
+
+
+def _count(record: LoadedRecord, path: str) -> int | None:
+    return count(_get(record, path), str(record.path), path)
+
+
+def _options(record: LoadedRecord) -> dict[str, Any]:
+    """The builder options the record's model was made with (``model_options``)."""
+    return dict(_optional(record, "model_options", Mapping) or {})
+
+
+def _success_interval(record: LoadedRecord, trials: int) -> list[float] | None:
+    """``success_rate_ci95`` as [low, high] fractions; None without trials or a bound."""
+    if not trials:
+        return None
+    if len(_get(record, "success_rate_ci95", list)) != 2:
+        raise DataError(record.path, "success_rate_ci95", "expected [low, high]")
+    bounds = [_num(record, f"success_rate_ci95.{k}") for k in (0, 1)]
+    return None if None in bounds else bounds
 
 
 def _interval(successes: int, trials: int) -> list[float] | None:
@@ -161,14 +189,14 @@ def _interval(successes: int, trials: int) -> list[float] | None:
 def _segmentation_row(item: LoadedRecord) -> dict[str, Any]:
     model = str(_get(item, "model"))
     label = _model_label(model, item.record.get("checkpoint"))
-    options = item.record.get("model_options") or {}
+    options = _options(item)
     if options:  # as `bench model` labels them: name[key=value,…]
         extra = ",".join(f"{k}={v}" for k, v in sorted(options.items()))
         label = label.replace(model, f"{model}[{extra}]", 1)
     return {
         "method": label,
         "data": _data_label(_get(item, "data"), item.record.get("split")),
-        "images": _get(item, "images"),
+        "images": _count(item, "images"),
         "miou": _num(item, "miou"),
         "mpa": _num(item, "mpa"),
         "aacc": _num(item, "aacc"),
@@ -177,22 +205,23 @@ def _segmentation_row(item: LoadedRecord) -> dict[str, Any]:
 
 
 def _speed_rows(item: LoadedRecord) -> list[dict[str, Any]]:
-    env = _get(item, "environment")
-    protocol = _get(item, "protocol")
-    size = protocol.get("size") or []
+    env = _get(item, "environment", Mapping)
+    protocol = _get(item, "protocol", Mapping)
+    size = _optional(item, "protocol.size", list) or []
 
     def scaled(path: str, scale: float) -> float | None:
         value = _num(item, path)
         return None if value is None else value / scale
 
     rows = []
-    for k, model in enumerate(_get(item, "models")):
+    for k in range(len(_get(item, "models", list))):
+        model = _get(item, f"models.{k}", Mapping)
         rows.append(
             {
                 "method": str(_get(item, f"models.{k}.label")),
                 "model": str(model.get("model")),
-                "options": dict(model.get("options") or {}),
-                "runtime": model.get("runtime", "eager"),
+                "options": dict(_optional(item, f"models.{k}.options", Mapping) or {}),
+                "runtime": str(model.get("runtime", "eager")),
                 "input": "×".join(str(s) for s in size) + f", batch {protocol.get('batch', 1)}",
                 "params_m": scaled(f"models.{k}.params", 1e6),
                 "gflops": scaled(f"models.{k}.flops", 1e9),
@@ -231,8 +260,8 @@ def _grasp_rows(items: list[LoadedRecord]) -> list[dict[str, Any]]:
                 "records": [item.label],
             }
             continue
-        view = item.record.get("view") or {}
-        checkpoints = _get(item, "checkpoints")
+        view = _optional(item, "view", Mapping) or {}
+        checkpoints = _get(item, "checkpoints", list)
         label = _model_label(str(_get(item, "model")), checkpoints[0] if checkpoints else None)
         if view.get("mask_mode") not in (None, "none"):
             label += f", mask {view['mask_mode']}"
@@ -249,7 +278,7 @@ def _grasp_rows(items: list[LoadedRecord]) -> list[dict[str, Any]]:
             key,
             {"method": label, "data": _data_label(_get(item, "data")), "records": []},
         )
-        folds = len(_get(item, "folds"))
+        folds = len(_get(item, "folds", list))
         row[prefix] = _num(item, "accuracy_mean")
         row[f"{prefix}_std"] = _num(item, "accuracy_std")
         row[f"{prefix}_folds"] = folds
@@ -281,16 +310,15 @@ def _failures(counts: Any) -> str:
 
 def _task_rows(item: LoadedRecord) -> list[dict[str, Any]]:
     if item.record["kind"] == "sim.grasp":
-        settings = item.record.get("settings") or {}
-        trials = int(_num(item, "trials_scored") or 0)
-        low_high = _get(item, "success_rate_ci95")
+        settings = _optional(item, "settings", Mapping) or {}
+        trials = _count(item, "trials_scored") or 0
         return [
             {
                 "method": str(_get(item, "method")),
                 "protocol": f"SAPIEN trials, {settings.get('preset', '?')} "
                 f"({settings.get('objects', '?')} objects)",
                 "success_rate": _num(item, "success_rate"),
-                "ci": list(low_high) if trials else None,
+                "ci": _success_interval(item, trials),
                 "trials": trials,
                 "detection_s": _num(item, "detection_s.mean"),
                 "failures": _failures(item.record.get("failures")),
@@ -299,23 +327,26 @@ def _task_rows(item: LoadedRecord) -> list[dict[str, Any]]:
         ]
     rows = []
     data = _data_label(_get(item, "data"), item.record.get("split"))
-    for name, method in _get(item, "methods").items():
+    source = str(item.path)
+    for name, method in _get(item, "methods", Mapping).items():
         where = f"methods[{name}]"
-
-        def read(key: str, method: dict = method, where: str = where) -> float | None:
+        checked(method, Mapping, source, where)
+        for key in ("correct", "n", "median_ms", "accuracy"):
             if key not in method:
                 raise DataError(
-                    item.path, f"{where}.{key}", "missing from this eval.task_grasp record"
+                    source, f"{where}.{key}", "missing from this eval.task_grasp record"
                 )
-            return number(method[key], str(item.path), f"{where}.{key}")
-
-        correct, queries, median_ms = (read(key) for key in ("correct", "n", "median_ms"))
-        correct, queries = int(correct or 0), int(queries or 0)
+        correct, queries = (count(method[k], source, f"{where}.{k}") or 0 for k in ("correct", "n"))
+        if correct > queries:
+            raise DataError(source, f"{where}.correct", f"{correct} correct of {queries} queries")
+        median_ms, accuracy = (
+            number(method[k], source, f"{where}.{k}") for k in ("median_ms", "accuracy")
+        )
         rows.append(
             {
                 "method": name,
                 "protocol": f"image queries, rectangle metric ({data})",
-                "success_rate": read("accuracy"),
+                "success_rate": accuracy,
                 "ci": _interval(correct, queries),
                 "trials": queries,
                 "detection_s": None if median_ms is None else median_ms / 1000.0,
@@ -331,7 +362,9 @@ def _detection_row(item: LoadedRecord) -> dict[str, Any]:
         "method": _model_label("detector", item.record.get("checkpoint")),
         "data": _data_label(_get(item, "data"), item.record.get("split")),
         **{key: _num(item, f"metrics.{key}") for key in ("map", "map50", "precision", "recall")},
-        **{key: _get(item, f"metrics.{key}") for key in ("misdetections", "omissions", "objects")},
+        **{
+            key: _count(item, f"metrics.{key}") for key in ("misdetections", "omissions", "objects")
+        },
         "detection_ms": _num(item, "detection_time.median_ms"),
         "record": item.label,
     }
@@ -339,25 +372,32 @@ def _detection_row(item: LoadedRecord) -> dict[str, Any]:
 
 def _objects_rows(item: LoadedRecord) -> list[dict[str, Any]]:
     """YOLO–GG's Table 4 rows of an ``eval task-grasp --by-objects`` record (none without)."""
-    groups = item.record.get("by_objects") or []
+    groups = _optional(item, "by_objects", list) or []
     keys = ("objects", "images", "recognition_accuracy", "misdetections", "omissions")
     keys += ("recognition_ms", "grasp_accuracy", "grasp_queries")
+    counts = {"objects", "images", "misdetections", "omissions", "grasp_queries"}
     return [
-        {**{key: _num(item, f"by_objects.{k}.{key}") for key in keys}, "record": item.label}
+        {
+            **{
+                key: (_count if key in counts else _num)(item, f"by_objects.{k}.{key}")
+                for key in keys
+            },
+            "record": item.label,
+        }
         for k in range(len(groups))
     ]
 
 
 def _viewpoint_row(item: LoadedRecord) -> dict[str, Any]:
     segmenter = item.record.get("segmenter")
-    trials = int(_num(item, "trials_scored") or 0)
-    phases = item.record.get("final_phases") or {}
+    trials = _count(item, "trials_scored") or 0
+    phases = _optional(item, "final_phases", Mapping) or {}
     return {
         "method": "ground-truth segmentation"
         if not segmenter
         else _model_label("segmenter", segmenter),
         "success_rate": _num(item, "success_rate"),
-        "ci": list(_get(item, "success_rate_ci95")) if trials else None,
+        "ci": _success_interval(item, trials),
         "trials": trials,
         "steps": _num(item, "steps.mean"),
         "path_m": _num(item, "path_m.mean"),
@@ -497,7 +537,7 @@ _KIND_TABLE = {
 def _attach_speed(segmentation: list[tuple[LoadedRecord, dict]], speed: list[dict]) -> None:
     for item, row in segmentation:
         model = str(item.record.get("model"))
-        options = dict(item.record.get("model_options") or {})
+        options = _options(item)
         matches = [
             s
             for s in speed

@@ -24,9 +24,37 @@ from semgrasp.errors import DataError
 Record = Mapping[str, Any]
 
 
-def field(record: Record, path: str, source: str | None = None) -> Any:
-    """``record["a"]["b"]`` for ``path="a.b"`` (digits index lists); DataError(source, path)
-    when a key is missing."""
+_REQUIRED: Any = object()
+_SHAPES = {Mapping: "an object", list: "a list"}
+MAX_COUNT = 2**53  # a count above this is no count a record of this toolkit holds
+
+
+def _describe(value: Any) -> str:
+    """A JSON value as an error message shows it: a container by its type, a long text cut."""
+    for shape, name in _SHAPES.items():
+        if isinstance(value, shape):
+            return name
+    text = repr(value)
+    return text if len(text) <= 40 else text[:39] + "…"
+
+
+def checked(value: Any, shape: type, source: str | None, path: str) -> Any:
+    """`value` when it is a `shape` (Mapping or list); DataError(source, path) otherwise."""
+    if not isinstance(value, shape):
+        raise DataError(source, path, f"expected {_SHAPES[shape]}, got {_describe(value)}")
+    return value
+
+
+def field(
+    record: Record,
+    path: str,
+    source: str | None = None,
+    shape: type | None = None,
+    default: Any = _REQUIRED,
+) -> Any:
+    """``record["a"]["b"]`` for ``path="a.b"`` (digits index lists), `checked` against
+    `shape` when given. A missing key is DataError(source, path) — or `default`, when one is
+    given, as is a null."""
     value: Any = record
     walked = []
     for key in path.split("."):
@@ -35,12 +63,16 @@ def field(record: Record, path: str, source: str | None = None) -> Any:
             value = value[int(key)]
         elif isinstance(value, Mapping) and key in value:
             value = value[key]
+        elif default is not _REQUIRED:
+            return default
         else:
-            kind = record.get("kind")
+            kind = record.get("kind") if isinstance(record, Mapping) else None
             raise DataError(
                 source, ".".join(walked), f"missing from this {kind} record" if kind else "missing"
             )
-    return value
+    if value is None and default is not _REQUIRED:
+        return default
+    return value if shape is None else checked(value, shape, source, path)
 
 
 def number(value: Any, source: str | None, path: str) -> float | None:
@@ -48,8 +80,21 @@ def number(value: Any, source: str | None, path: str) -> float | None:
     if value is None:
         return None
     if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise DataError(source, path, f"expected a number, got {value!r}")
+        raise DataError(source, path, f"expected a number, got {_describe(value)}")
     return None if math.isnan(value) else float(value)
+
+
+def count(value: Any, source: str | None, path: str) -> int | None:
+    """A JSON whole number from 0 to `MAX_COUNT` as int; None for null / NaN; DataError for
+    anything else."""
+    read = number(value, source, path)
+    if read is None:
+        return None
+    if not (0 <= read <= MAX_COUNT and read.is_integer()):
+        raise DataError(
+            source, path, f"expected a count (a whole number ≥ 0), got {_describe(value)}"
+        )
+    return int(read)
 
 
 def pick(entries: Mapping[str, Any], selector: str | None, what: str, source: str | None) -> Any:
@@ -76,10 +121,11 @@ def grasp_split_kind(record: Record) -> str | None:
 
 
 def _models(record: Record, source: str | None) -> dict[str, Any]:
-    models = field(record, "models", source)
-    if not isinstance(models, list) or not models:
+    models = field(record, "models", source, list)
+    if not models:
         raise DataError(source, "models", "expected a non-empty list")
-    return {str(m.get("label", k)): m for k, m in enumerate(models)}
+    entries = (field(record, f"models.{k}", source, Mapping) for k in range(len(models)))
+    return {str(m.get("label", k)): m for k, m in enumerate(entries)}
 
 
 def _model(record: Record, selector: str | None, source: str | None) -> Mapping[str, Any]:
@@ -88,7 +134,7 @@ def _model(record: Record, selector: str | None, source: str | None) -> Mapping[
 
 def _timing(part: str, key: str) -> Callable[..., float | None]:
     def read(record: Record, selector: str | None, source: str | None) -> float | None:
-        timing = field(_model(record, selector, source), f"timing.{part}", source)
+        timing = field(_model(record, selector, source), f"timing.{part}", source, Mapping)
         value = number(timing.get(key), source, f"models.timing.{part}.{key}")
         return None if value is None else (value * 1000.0 if key == "median_s" else value)
 
@@ -113,7 +159,8 @@ def _plain(path: str, scale: float = 1.0) -> Callable[..., float | None]:
 
 def _entry(container: str, path: str) -> Callable[..., float | None]:
     def read(record: Record, selector: str | None, source: str | None) -> float | None:
-        entry = pick(field(record, container, source), selector, container, source)
+        entries = field(record, container, source, Mapping)
+        entry = checked(pick(entries, selector, container, source), Mapping, source, container)
         return number(field(entry, path, source), source, f"{container}.{path}")
 
     return read
@@ -130,19 +177,25 @@ def _grasp_split(kind: str) -> Callable[..., float | None]:
 
 def _fold_latency(part: str) -> Callable[..., float | None]:
     def read(record: Record, selector: str | None, source: str | None) -> float | None:
-        folds = field(record, "folds", source)
-        values = [
-            number(field(fold, f"latency.{part}.median_ms", source), source, "folds.latency")
-            for fold in folds
-        ]
+        paths = (
+            f"folds.{k}.latency.{part}.median_ms"
+            for k in range(len(field(record, "folds", source, list)))
+        )
+        values = [number(field(record, path, source), source, path) for path in paths]
         values = [v for v in values if v is not None]
         return sum(values) / len(values) if values else None
 
     return read
 
 
+def per_class(record: Record, source: str | None) -> list[Mapping[str, Any]]:
+    """The ``per_class`` entries of an ``eval.seg`` record, each an object."""
+    classes = field(record, "per_class", source, list)
+    return [field(record, f"per_class.{k}", source, Mapping) for k in range(len(classes))]
+
+
 def _class_iou(record: Record, selector: str | None, source: str | None) -> float | None:
-    classes = {str(c.get("name")): c for c in field(record, "per_class", source)}
+    classes = {str(c.get("name")): c for c in per_class(record, source)}
     return number(pick(classes, selector, "per_class", source).get("iou"), source, "iou")
 
 

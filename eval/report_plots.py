@@ -1,5 +1,9 @@
 """The report's figures as PNG bytes (matplotlib, Agg): per-class IoU, confusion matrices,
-accuracy against latency, success rates with their intervals. Our rows only."""
+accuracy against latency, success rates with their intervals. Our rows only.
+
+A record of more than `MAX_PLOT_CLASSES` classes gets no per-class or confusion figure (the
+figure would be too large to draw); labels longer than `MAX_LABEL` characters are cut.
+"""
 
 from __future__ import annotations
 
@@ -9,7 +13,12 @@ from typing import Any
 
 import numpy as np
 
-from semgrasp.eval.leaderboard import Leaderboard, is_missing
+from semgrasp.errors import DataError
+from semgrasp.eval.leaderboard import Leaderboard, LoadedRecord, is_missing
+from semgrasp.eval.record_metrics import checked, field, number, per_class
+
+MAX_PLOT_CLASSES = 100
+MAX_LABEL = 80
 
 
 @dataclass(frozen=True)
@@ -36,16 +45,19 @@ def _png(figure: Any) -> bytes:
     return buffer.getvalue()
 
 
+def _clip(text: str) -> str:
+    """`text` cut to `MAX_LABEL` characters (a label matplotlib can lay out)."""
+    return text if len(text) <= MAX_LABEL else text[: MAX_LABEL - 1] + "…"
+
+
 def _slug(text: str) -> str:
     keep = "".join(c if c.isalnum() or c in "-_" else "_" for c in text)
     return keep.strip("_")[:60] or "plot"
 
 
-def class_iou_figure(per_class: list[dict[str, Any]], title: str) -> Any:
-    """Bars of per-class IoU (%); classes excluded from scoring (null) are marked, not 0."""
+def class_iou_figure(names: list[str], values: list[float | None], title: str) -> Any:
+    """Bars of per-class IoU (%); classes excluded from scoring (None) are marked, not 0."""
     plt = _pyplot()
-    names = [str(c.get("name")) for c in per_class]
-    values = [c.get("iou") for c in per_class]
     heights = [0.0 if v is None else 100.0 * v for v in values]
     figure, axes = plt.subplots(figsize=(max(4.0, 0.4 * len(names) + 2), 3.2))
     bars = axes.bar(range(len(names)), heights, color="#3b75af")
@@ -57,7 +69,7 @@ def class_iou_figure(per_class: list[dict[str, Any]], title: str) -> Any:
     axes.set_xticks(range(len(names)), names, rotation=60, ha="right", fontsize=8)
     axes.set_ylim(0, 100)
     axes.set_ylabel("IoU %")
-    axes.set_title(title, fontsize=9)
+    axes.set_title(_clip(title), fontsize=9)
     figure.tight_layout()
     return figure
 
@@ -67,7 +79,9 @@ def _scatter(points: list[tuple[str, float, float]], xlabel: str, ylabel: str, t
     figure, axes = plt.subplots(figsize=(6.0, 4.0))
     for label, x, y in points:
         axes.scatter([x], [100.0 * y])
-        axes.annotate(label, (x, 100.0 * y), fontsize=7, xytext=(4, 4), textcoords="offset points")
+        axes.annotate(
+            _clip(label), (x, 100.0 * y), fontsize=7, xytext=(4, 4), textcoords="offset points"
+        )
     axes.set_xlabel(xlabel)
     axes.set_ylabel(ylabel)
     axes.set_title(title, fontsize=9)
@@ -90,8 +104,10 @@ def intervals_figure(rows: list[tuple[str, float, list[float]]], title: str) -> 
     rates = np.array([100.0 * r for _, r, _ in rows])
     low = np.array([100.0 * ci[0] for *_, ci in rows])
     high = np.array([100.0 * ci[1] for *_, ci in rows])
-    axes.errorbar(rates, y, xerr=[rates - low, high - rates], fmt="o", capsize=3)
-    axes.set_yticks(y, [label for label, *_ in rows], fontsize=7)
+    # a rate outside its interval (a broken record) gets no bar on that side
+    below, above = np.maximum(rates - low, 0), np.maximum(high - rates, 0)
+    axes.errorbar(rates, y, xerr=[below, above], fmt="o", capsize=3)
+    axes.set_yticks(y, [_clip(label) for label, *_ in rows], fontsize=7)
     axes.set_xlim(0, 100)
     axes.set_xlabel("success % (95 % Wilson interval)")
     axes.invert_yaxis()
@@ -101,30 +117,62 @@ def intervals_figure(rows: list[tuple[str, float, list[float]]], title: str) -> 
     return figure
 
 
-def report_plots(board: Leaderboard) -> list[Plot]:
-    """Every figure the records allow, in a fixed order."""
+def _confusion(matrix: list[Any], classes: int, source: str) -> np.ndarray:
+    """An ``eval.seg`` record's ``confusion`` as a square array of counts, one row per class
+    of its ``per_class`` when it has any."""
+    side = len(matrix)
+    rows = [checked(row, list, source, f"confusion.{r}") for r, row in enumerate(matrix)]
+    if any(len(row) != side for row in rows) or (classes and side != classes):
+        shape = f"{side} rows of {sorted({len(row) for row in rows})} counts"
+        reason = f"expected a square matrix of {classes or side} classes, got {shape}"
+        raise DataError(source, "confusion", reason)
+    counts = [
+        [number(v, source, f"confusion.{r}.{c}") for c, v in enumerate(row)]
+        for r, row in enumerate(rows)
+    ]
+    return np.array(counts, dtype=np.float64).reshape(side, side)
+
+
+def _class_figures(item: LoadedRecord) -> list[tuple[str, str, Any]]:
+    """The per-class IoU bars and the confusion matrix of an ``eval.seg`` record; none for
+    more than `MAX_PLOT_CLASSES` classes."""
     from semgrasp.eval.segmentation_plot import confusion_figure
 
-    figures: list[tuple[str, str, Any]] = []
-    for item in board.used:
-        if item.record["kind"] != "eval.seg":
-            continue
-        per_class = item.record.get("per_class") or []
-        if per_class:
-            title = f"per-class IoU: {item.label}"
-            figures.append((f"class_iou_{item.label}", title, class_iou_figure(per_class, title)))
-        confusion = item.record.get("confusion")
-        if confusion:
-            names = [str(c.get("name")) for c in per_class] or [
-                str(k) for k in range(len(confusion))
-            ]
-            figures.append(
-                (
-                    f"confusion_{item.label}",
-                    f"confusion matrix: {item.label}",
-                    confusion_figure(np.asarray(confusion), names, item.label),
-                )
+    source = str(item.path)
+    listed = field(item.record, "per_class", source, list, default=[])
+    matrix = field(item.record, "confusion", source, list, default=[])
+    if max(len(listed), len(matrix)) > MAX_PLOT_CLASSES:
+        return []
+    classes = per_class(item.record, source) if listed else []
+    names = [_clip(str(c.get("name"))) for c in classes]
+    figures = []
+    if classes:
+        ious = [number(c.get("iou"), source, f"per_class.{k}.iou") for k, c in enumerate(classes)]
+        title = f"per-class IoU: {item.label}"
+        figures.append((f"class_iou_{item.label}", title, class_iou_figure(names, ious, title)))
+    if matrix:
+        figures.append(
+            (
+                f"confusion_{item.label}",
+                f"confusion matrix: {item.label}",
+                confusion_figure(
+                    _confusion(matrix, len(classes), source),
+                    names or [str(k) for k in range(len(matrix))],
+                    _clip(item.label),
+                ),
             )
+        )
+    return figures
+
+
+def report_plots(board: Leaderboard) -> list[Plot]:
+    """Every figure the records allow, in a fixed order."""
+    figures = [
+        figure
+        for item in board.used
+        if item.record["kind"] == "eval.seg"
+        for figure in _class_figures(item)
+    ]
     tables = {t.key: t for t in board.tables}
     seg_points = [
         (r["method"], r["fps"], r["miou"])

@@ -11,19 +11,20 @@ Layout of the output folder::
 
 Our rows and the papers' rows are separate tables everywhere. CSV cells are raw values: a
 ``pct`` column holds the fraction, ``pct_pm`` adds ``<key>_std`` and ``<key>_folds``, ``ci``
-is split into ``<key>_low`` and ``<key>_high``.
+is split into ``<key>_low`` and ``<key>_high``; text that a spreadsheet would run as a formula
+is quoted (`semgrasp.csv_safe`). Text from the records is escaped in both documents: HTML in
+report.html, HTML and Markdown (``\\ [ ] |``, line breaks) in report.md.
 """
 
 from __future__ import annotations
 
 import base64
-import csv
 import html
-import io
 from pathlib import Path
 from typing import Any
 
 from semgrasp.atomic import atomic_write_bytes, atomic_write_json, atomic_write_text
+from semgrasp.csv_safe import csv_text
 from semgrasp.eval.leaderboard import REFERENCE_COLUMNS, Column, Leaderboard, Table, is_missing
 from semgrasp.eval.report_plots import Plot
 
@@ -79,11 +80,7 @@ def table_csv(columns: list[Column], rows: list[dict[str, Any]]) -> str:
     """CSV text of `rows` (header: the column keys, expanded as the module docstring says)."""
     lines = [{k: v for c in columns for k, v in _csv_cells(c, row).items()} for row in rows]
     header = list({k: None for c in columns for k in _csv_cells(c, {})})
-    buffer = io.StringIO()
-    writer = csv.DictWriter(buffer, fieldnames=header, lineterminator="\n")
-    writer.writeheader()
-    writer.writerows(lines)
-    return buffer.getvalue()
+    return csv_text(header, lines)
 
 
 def reference_columns(table: Table) -> list[Column]:
@@ -97,8 +94,15 @@ def reference_columns(table: Table) -> list[Column]:
     return used + extra
 
 
+_MD_ESCAPES = str.maketrans(
+    {"\\": "\\\\", "[": "\\[", "]": "\\]", "|": "\\|", "\r": " ", "\n": " "}
+)
+
+
 def _md_escape(text: str) -> str:
-    return text.replace("|", "\\|").replace("\n", " ")
+    """`text` as inert Markdown on one line: no HTML (``<`` ``>`` ``&`` as entities), no link
+    or image (``[`` ``]`` escaped), no table cell break (``|`` escaped, line breaks as spaces)."""
+    return html.escape(text, quote=False).translate(_MD_ESCAPES)
 
 
 def _md_table(columns: list[Column], rows: list[dict[str, Any]]) -> list[str]:
@@ -112,7 +116,7 @@ def _md_table(columns: list[Column], rows: list[dict[str, Any]]) -> list[str]:
 
 
 def render_markdown(board: Leaderboard, plots: list[Plot], title: str) -> str:
-    lines = [f"# {title}", ""]
+    lines = [f"# {_md_escape(title)}", ""]
     lines.append(
         f"{len(board.used)} records read. Percentages are of the records' fractions; "
         "reference rows are the numbers the papers report, on their hardware and data, in "
@@ -134,10 +138,10 @@ def render_markdown(board: Leaderboard, plots: list[Plot], title: str) -> str:
     if plots:
         lines += ["", "## Figures", ""]
         for plot in plots:
-            lines += [f"![{plot.title}](plots/{plot.name}.png)", ""]
+            lines += [f"![{_md_escape(plot.title)}](plots/{plot.name}.png)", ""]
     if board.skipped:
         lines += ["", "## Skipped", ""]
-        lines += [f"- `{label}`: {reason}" for label, reason in board.skipped]
+        lines += [f"- {_md_escape(label)}: {_md_escape(reason)}" for label, reason in board.skipped]
     return "\n".join(lines).rstrip() + "\n"
 
 
@@ -236,30 +240,36 @@ def write_report(
 ) -> dict[str, Path]:
     """Write every output under `out` (module docstring); returns {what: path}."""
     from semgrasp.eval.report_plots import report_plots
+    from semgrasp.ownership import output_folder, owned_files
 
     folder = Path(out)
     figures = report_plots(board) if plots else []
-    written: dict[str, Path] = {}
-    for stale in sorted((folder / "plots").glob("[0-9][0-9]_*.png")):
-        stale.unlink()  # figures of an earlier report into this folder
-    for plot in figures:
-        path = folder / "plots" / f"{plot.name}.png"
-        atomic_write_bytes(path, plot.png)
-    for table in board.tables:
-        if table.rows:
-            path = folder / f"{table.key}.csv"
-            atomic_write_text(path, table_csv(table.columns, table.rows))
-            written[f"{table.key}.csv"] = path
-        if table.references:
-            path = folder / f"{table.key}_reference.csv"
-            atomic_write_text(path, table_csv(reference_columns(table), table.references))
-            written[f"{table.key}_reference.csv"] = path
-    for name, text in (
-        ("report.md", render_markdown(board, figures, title)),
-        ("report.html", render_html(board, figures, title)),
-    ):
-        atomic_write_text(folder / name, text)
-        written[name] = folder / name
-    atomic_write_json(folder / "report.json", report_json(board, figures))
-    written["report.json"] = folder / "report.json"
-    return written
+    # The folder may hold files of yours: nothing is refused, and only figures an earlier
+    # report wrote (its ledger lists them) are replaced.
+    with output_folder(folder, among_others=True, what="the report folder"):
+        written: dict[str, Path] = {}
+        owned = owned_files(folder)
+        for stale in sorted((folder / "plots").glob("[0-9][0-9]_*.png")):
+            if f"plots/{stale.name}" in owned:  # a figure of an earlier report, not a file of yours
+                stale.unlink()
+        for plot in figures:
+            path = folder / "plots" / f"{plot.name}.png"
+            atomic_write_bytes(path, plot.png)
+        for table in board.tables:
+            if table.rows:
+                path = folder / f"{table.key}.csv"
+                atomic_write_text(path, table_csv(table.columns, table.rows))
+                written[f"{table.key}.csv"] = path
+            if table.references:
+                path = folder / f"{table.key}_reference.csv"
+                atomic_write_text(path, table_csv(reference_columns(table), table.references))
+                written[f"{table.key}_reference.csv"] = path
+        for name, text in (
+            ("report.md", render_markdown(board, figures, title)),
+            ("report.html", render_html(board, figures, title)),
+        ):
+            atomic_write_text(folder / name, text)
+            written[name] = folder / name
+        atomic_write_json(folder / "report.json", report_json(board, figures))
+        written["report.json"] = folder / "report.json"
+        return written

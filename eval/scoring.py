@@ -28,7 +28,6 @@ rates, so one point is 0.01).
 
 from __future__ import annotations
 
-import json
 import operator
 import re
 import time
@@ -39,6 +38,7 @@ from typing import Any
 
 from semgrasp.errors import DataError, SemgraspError
 from semgrasp.eval.record_metrics import metric_value, parse_metric
+from semgrasp.records import read_record
 
 OPERATORS: dict[str, Callable[[float, float], bool]] = {
     ">=": operator.ge,
@@ -173,18 +173,6 @@ def load_suite(path: str | Path) -> Suite:
     return Suite(str(data.get("name") or path.stem), path, evaluations)
 
 
-def _read_record(path: Path) -> dict[str, Any]:
-    try:
-        record = json.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise DataError(path, None, "record not found") from None
-    except (OSError, ValueError) as error:
-        raise DataError(path, None, f"not a readable JSON record ({error})") from None
-    if not isinstance(record, dict) or not isinstance(record.get("kind"), str):
-        raise DataError(path, "kind", "missing: not a semgrasp record")
-    return record
-
-
 def _judge(
     check: Check, record: dict[str, Any], source: Path, baseline: tuple[dict, Path] | None
 ) -> CheckResult:
@@ -249,7 +237,7 @@ def run_suite(
         writes_record = any("{out}" in a for a in evaluation.run or [])
         if not problem and (evaluation.checks or evaluation.record or writes_record):
             try:
-                loaded = _read_record(record_path)
+                loaded = read_record(record_path)
                 records[evaluation.name] = (loaded, record_path)
             except SemgraspError as error:
                 problem = str(error)
@@ -260,7 +248,7 @@ def run_suite(
             else:
                 path = located(evaluation.baseline, evaluation.name)
                 try:
-                    baseline = (_read_record(path), path)
+                    baseline = (read_record(path), path)
                 except SemgraspError as error:
                     problem = f"baseline: {error}"
         if problem or not evaluation.checks:

@@ -16,7 +16,8 @@ A zoo is a folder with ``manifest.json`` and one checkpoint file per model. The 
     notes     what a reader should know that the fields do not say (e.g. a run stopped early)
 
 Files are slim checkpoints (`pack_checkpoint`): the model, its classes, view and config; no
-optimizer state. They load through `semgrasp.checkpoint.load_checkpoint` like any other.
+optimizer state; a checksum of their content (the shipped files predate it and have none: the
+manifest's sha256 covers them). They load through `semgrasp.checkpoint.load_checkpoint`.
 """
 
 from __future__ import annotations
@@ -189,8 +190,10 @@ def load_model(name: str, map_location: Any = "cpu"):
 
 def pack_checkpoint(checkpoint: Mapping[str, Any], *, half: bool = True) -> dict[str, Any]:
     """A slim copy of a training checkpoint for shipping: the fields a model needs to load
-    and describe itself, floating-point weights as float16 when `half`."""
+    and describe itself, floating-point weights as float16 when `half`, and its checksum."""
     import torch
+
+    from semgrasp.checkpoint import content_checksum
 
     keep = ("format", "version", "task", "builder", "model_options", "classes", "config")
     keep += ("metrics", "epoch", "step", "input_size", "grasp_view")
@@ -201,6 +204,7 @@ def pack_checkpoint(checkpoint: Mapping[str, Any], *, half: bool = True) -> dict
         state[key] = value.to(torch.float16) if half and floating else value
     slim["state_dict"] = state
     slim["storage_dtype"] = "float16" if half else "float32"
+    slim["checksum"] = content_checksum(slim)
     return slim
 
 

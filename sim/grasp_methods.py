@@ -216,6 +216,7 @@ def _mask_grcnn(options: dict[str, Any]) -> Method:
             options["segmenter"],
             options["grasp_net"],
             "blank",
+            segmenter_option=option_flag("segmenter"),
             mask_dilation=int(options.get("mask_dilation", 0)),
         )
     )
@@ -242,7 +243,10 @@ def _box_grcnn(options: dict[str, Any]) -> Method:
     from semgrasp.task_grasp_pipeline import TaskGraspPipeline
 
     segmenting = TaskGraspPipeline.from_checkpoints(
-        options["segmenter"], options["grasp_net"], "blank"
+        options["segmenter"],
+        options["grasp_net"],
+        "blank",
+        segmenter_option=option_flag("segmenter"),
     )
     return box_crop_method(segmenting, segmenting.grasp_net)
 

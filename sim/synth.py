@@ -24,7 +24,6 @@ from __future__ import annotations
 
 import json
 import math
-import shutil
 import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import asdict, dataclass
@@ -37,8 +36,8 @@ from semgrasp.atomic import atomic_write_json, atomic_write_text
 from semgrasp.datasets.catalogue import Catalogue, load_catalogue
 from semgrasp.datasets.sample import BACKGROUND, Instance, Sample, empty_grasps
 from semgrasp.datasets.visualise import sample_panel
-from semgrasp.errors import SemgraspError
 from semgrasp.image_io import write_depth, write_image
+from semgrasp.ownership import output_folder
 from semgrasp.sim.camera_geometry import look_at, top_down
 
 
@@ -309,17 +308,47 @@ def generate(
     The views of the first `preview` scenes are also drawn to ``OUT/preview/<stem>.png``
     (image | class map | grasps).
     """
-    from semgrasp.datasets.convert import parallel_map
-    from semgrasp.datasets.formats import writer_class
-
     spec = PRESETS[preset] if isinstance(preset, str) else preset
     indices = list(range(scenes)) if isinstance(scenes, int) else [int(i) for i in scenes]
     size = tuple(size or spec.size)
     out = Path(out)
-    if out.exists() and any(out.iterdir()):
-        if not overwrite:
-            raise SemgraspError(f"{out} is not empty (pass --overwrite to replace it)")
-        shutil.rmtree(out)
+    with output_folder(out, overwrite=overwrite):
+        return _generate(
+            out,
+            spec,
+            indices,
+            seed=seed,
+            size=size,
+            workers=workers,
+            val_fraction=val_fraction,
+            catalogue=catalogue,
+            preview=preview,
+            validate_grasps=validate_grasps,
+            image_sets=image_sets,
+            record=record,
+            progress=progress,
+        )
+
+
+def _generate(
+    out: Path,
+    spec: Preset,
+    indices: list[int],
+    *,
+    seed: int,
+    size: tuple[int, int],
+    workers: int,
+    val_fraction: float,
+    catalogue: str | Path | None,
+    preview: int,
+    validate_grasps: bool,
+    image_sets: Callable[[list[str]], dict[str, list[str]]] | None,
+    record: Mapping[str, Any] | None,
+    progress,
+) -> SynthSummary:
+    from semgrasp.datasets.convert import parallel_map
+    from semgrasp.datasets.formats import writer_class
+
     start = time.perf_counter()
     catalogue_path = None if catalogue is None else str(catalogue)
     class_names = [BACKGROUND, *load_catalogue(catalogue_path).class_names]

@@ -253,7 +253,7 @@ def load_segmenter(checkpoint: str, size: int | None = None):
     from semgrasp.checkpoint import model_from_checkpoint
     from semgrasp.models.segmenter import Segmenter
 
-    model, payload = model_from_checkpoint(checkpoint)
+    model, payload = model_from_checkpoint(checkpoint, task="segmentation", option="--segmenter")
     return Segmenter.from_model(model, int(size or payload.get("input_size") or 320))
 
 

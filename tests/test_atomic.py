@@ -79,3 +79,10 @@ def test_killed_writer_leaves_no_target(tmp_path):
     leftovers = remove_stale_temporaries(tmp_path)
     assert len(leftovers) == 1 and leftovers[0].name.startswith(".big.tmp-")
     assert list(tmp_path.iterdir()) == []
+
+
+def test_a_name_near_the_limit_still_gets_a_temporary_name(tmp_path):
+    target = tmp_path / ("x" * 235 + ".json")
+    atomic_write_text(target, "{}\n")
+    assert target.read_text() == "{}\n"
+    assert [p.name for p in tmp_path.iterdir()] == [target.name]

@@ -3,8 +3,7 @@ import json
 import pytest
 
 from semgrasp.cli import main
-from semgrasp.demo import MARKER, PROFILES, demo_steps, prepare_out
-from semgrasp.errors import SemgraspError
+from semgrasp.demo import MARKER, PROFILES, demo_steps
 
 
 def test_steps_cover_every_stage_the_demo_promises(tmp_path):
@@ -31,21 +30,18 @@ def test_steps_cover_every_stage_the_demo_promises(tmp_path):
                 assert arg.startswith(str(tmp_path)), (step.title, arg)
 
 
-def test_out_folder_is_replaced_only_when_it_is_a_demo(tmp_path):
-    prepare_out(tmp_path / "new", overwrite=False)  # absent: fine
+def test_overwrite_deletes_nothing_semgrasp_did_not_write(tmp_path, capsys):
     other = tmp_path / "other"
     other.mkdir()
     (other / "keep.txt").write_text("mine")
-    with pytest.raises(SemgraspError, match="not empty"):
-        prepare_out(other, overwrite=False)
-    with pytest.raises(SemgraspError, match="not removing"):
-        prepare_out(other, overwrite=True)
-    assert (other / "keep.txt").read_text() == "mine"
-    demo = tmp_path / "demo"
-    demo.mkdir()
-    (demo / MARKER).write_text("{}")
-    prepare_out(demo, overwrite=True)
-    assert not demo.exists()
+    assert main(["demo", "--profile", "tiny", "--out", str(other)]) != 0
+    assert "not empty" in capsys.readouterr().err
+    # A file called demo.json is no proof that the folder is an earlier demo's.
+    (other / MARKER).write_text("{}")
+    assert main(["demo", "--profile", "tiny", "--out", str(other), "--overwrite"]) != 0
+    err = capsys.readouterr().err
+    assert "not written by semgrasp" in err and "keep.txt" in err and "Traceback" not in err
+    assert sorted(p.name for p in other.iterdir()) == [MARKER, "keep.txt"]
 
 
 @pytest.mark.slow

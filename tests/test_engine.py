@@ -208,3 +208,13 @@ def test_ddp_with_two_cpu_processes_gives_one_checkpoint(tmp_path):
     # 16 images, 2 processes, batch 4 each: 2 steps an epoch.
     assert last["step"] == 4
     assert not any(k.startswith("module.") for k in last["state_dict"])
+
+
+def test_a_run_folder_has_one_writer(tmp_path):
+    from semgrasp.locks import FolderBusy, folder_lock
+
+    config = segmentation_config("quick", [*TINY, "train.phases=[{epochs: 1, batch_size: 4}]"])
+    run = tmp_path / "run"
+    with folder_lock(run), pytest.raises(FolderBusy, match="another semgrasp process"):
+        Engine(config, task_for(config), run).fit()
+    assert not run.exists()

@@ -14,3 +14,11 @@ def test_message_names_file_field_reason():
 def test_survives_pickling_between_workers():
     error = pickle.loads(pickle.dumps(DataError("a.png", "image", "corrupt")))
     assert (error.file, error.field, error.reason) == ("a.png", "image", "corrupt")
+
+
+def test_printable_replaces_every_lone_surrogate():
+    from semgrasp.errors import printable
+
+    assert printable("a\udcffb") == "a\ufffdb"
+    assert "\udc00" not in printable("a\udc00b") and printable("a\udc00b").startswith("a")
+    assert printable("plain ä") == "plain ä"

@@ -63,3 +63,43 @@ def test_escape_allowed_on_request(tmp_path):
 def test_empty_path(tmp_path):
     with pytest.raises(DataError, match="empty path"):
         resolve_data_path("  ", base=tmp_path)
+
+
+@pytest.mark.parametrize(
+    ("name", "reason"),
+    [
+        ("", "cannot be a file name"),
+        ("..", "cannot be a file name"),
+        ("../../victim/x", "path separator"),
+        ("a\\b", "path separator"),
+        ("a\x00b", "control character"),
+        ("line\nbreak", "control character"),
+        ("bad\udcff", "not valid UTF-8"),
+        ("é" * 119, "at most 236"),
+    ],
+)
+def test_unsafe_names_are_refused(name, reason):
+    from semgrasp.paths import check_name
+
+    with pytest.raises(DataError, match=reason) as info:
+        check_name(name, file="split.txt", field="stem")
+    assert info.value.file == "split.txt" and "\udcff" not in str(info.value)
+
+
+def test_plain_names_pass():
+    from semgrasp.paths import check_name
+
+    for name in ("pcd0100", "0_1a2b3c", "ä b.c", "x" * 236):
+        assert check_name(name) == name
+
+
+def test_data_file_refuses_a_link_out_of_the_root(tmp_path):
+    from semgrasp.paths import data_file
+
+    root = tmp_path / "data"
+    root.mkdir()
+    (tmp_path / "secret.png").write_bytes(b"x")
+    os.symlink(tmp_path / "secret.png", root / "a.png")
+    with pytest.raises(DataError, match="escapes the dataset root"):
+        data_file(root / "a.png", root=root)
+    assert data_file(root / "a.png", root=root, allow_escape=True) == tmp_path / "secret.png"

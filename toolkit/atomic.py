@@ -16,14 +16,22 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import IO, Any
 
+from semgrasp.ownership import note_written
+
 TEMP_MARKER = ".tmp-"
 
 
 def _temporary_name(path: Path) -> Path:
     # Same folder (rename stays on one file system) and same suffix (writers that pick the
     # format from the extension, such as Pillow and OpenCV, still work).
-    token = f"{os.getpid()}-{secrets.token_hex(4)}"
-    return path.with_name(f".{path.stem}{TEMP_MARKER}{token}{path.suffix}")
+    # The stem is shortened where needed so that a name near the 255-byte limit still has a
+    # temporary name that fits.
+    tail = f"{TEMP_MARKER}{os.getpid()}-{secrets.token_hex(4)}{path.suffix}"
+    stem = path.stem
+    room = 255 - 1 - len(tail.encode("utf-8", "surrogateescape"))
+    while len(stem.encode("utf-8", "surrogateescape")) > room:
+        stem = stem[:-1]
+    return path.with_name(f".{stem}{tail}")
 
 
 @contextlib.contextmanager
@@ -47,6 +55,7 @@ def atomic_path(path: str | os.PathLike[str], *, fsync: bool = False) -> Iterato
             finally:
                 os.close(fd)
         os.replace(temporary, target)
+        note_written(target)
     except BaseException:
         with contextlib.suppress(FileNotFoundError):
             temporary.unlink()

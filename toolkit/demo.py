@@ -10,13 +10,13 @@ stage's name. Layout under `out`: ``data/`` (generated and converted datasets), 
 from __future__ import annotations
 
 import shlex
-import shutil
 import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
 from semgrasp.errors import SemgraspError
+from semgrasp.ownership import output_folder
 from semgrasp.records import make_record, write_record
 
 MARKER = "demo.json"  # the record a finished or started demo leaves in its folder
@@ -251,31 +251,19 @@ def run_demo(
     ``out/demo.json``. Raises SemgraspError naming the stage that failed."""
     from semgrasp.cli import main
 
-    prepare_out(out, overwrite)
-    write_record(out / MARKER, make_record("demo", profile=asdict(profile), seed=seed))
-    steps = demo_steps(out, profile, seed)
-    seconds: dict[str, float] = {}
-    for number, step in enumerate(steps, 1):
-        announce(f"[{number}/{len(steps)}] {step.title}: semgrasp {shlex.join(step.argv)}")
-        started = time.perf_counter()
-        code = main(step.argv)
-        seconds[step.title] = time.perf_counter() - started
-        if code != 0:
-            raise SemgraspError(f"demo stage {step.title!r} failed (exit {code})")
-    write_record(
-        out / MARKER,
-        make_record("demo", profile=asdict(profile), seed=seed, stage_seconds=seconds),
-    )
-    return seconds
-
-
-def prepare_out(out: Path, overwrite: bool) -> None:
-    """Refuse a non-empty `out` unless `overwrite` and it is an earlier demo's folder (it holds
-    ``demo.json``), which is then removed: the demo never deletes anything else."""
-    if not out.exists() or not any(out.iterdir()):
-        return
-    if not overwrite:
-        raise SemgraspError(f"{out} is not empty; pass --overwrite to replace an earlier demo")
-    if not (out / MARKER).is_file():
-        raise SemgraspError(f"{out} is not empty and holds no {MARKER}: not removing it")
-    shutil.rmtree(out)
+    with output_folder(out, overwrite=overwrite, what="the demo folder"):
+        write_record(out / MARKER, make_record("demo", profile=asdict(profile), seed=seed))
+        steps = demo_steps(out, profile, seed)
+        seconds: dict[str, float] = {}
+        for number, step in enumerate(steps, 1):
+            announce(f"[{number}/{len(steps)}] {step.title}: semgrasp {shlex.join(step.argv)}")
+            started = time.perf_counter()
+            code = main(step.argv)
+            seconds[step.title] = time.perf_counter() - started
+            if code != 0:
+                raise SemgraspError(f"demo stage {step.title!r} failed (exit {code})")
+        write_record(
+            out / MARKER,
+            make_record("demo", profile=asdict(profile), seed=seed, stage_seconds=seconds),
+        )
+        return seconds

@@ -37,7 +37,7 @@ from torch import nn
 from torch.utils.data import DataLoader, Dataset, DistributedSampler, Subset
 
 from semgrasp.atomic import atomic_write_text, remove_stale_temporaries
-from semgrasp.checkpoint import load_checkpoint, save_checkpoint
+from semgrasp.checkpoint import load_checkpoint, load_weights, save_checkpoint
 from semgrasp.distributed import (
     Distributed,
     all_reduce_sum,
@@ -48,6 +48,8 @@ from semgrasp.distributed import (
     shutdown,
 )
 from semgrasp.errors import SemgraspError
+from semgrasp.locks import folder_lock
+from semgrasp.ownership import note_written
 
 TRAIN_DEFAULTS: dict[str, Any] = {
     "phases": [{"epochs": 1, "batch_size": 8, "freeze": []}],
@@ -198,16 +200,7 @@ def _jsonable(value: Any) -> Any:
 
 def init_weights(model: nn.Module, checkpoint: str) -> None:
     """Load `checkpoint`'s weights into `model` (fine-tuning); the shapes must agree."""
-    from semgrasp.errors import DataError
-
-    state = load_checkpoint(checkpoint)["state_dict"]
-    try:
-        model.load_state_dict(state)
-    except RuntimeError as error:
-        first = str(error).splitlines()[0]
-        raise DataError(
-            checkpoint, "state_dict", f"does not fit the model being trained ({first})"
-        ) from None
+    load_weights(model, load_checkpoint(checkpoint)["state_dict"], checkpoint)
 
 
 class Engine:
@@ -227,8 +220,11 @@ class Engine:
     # ----------------------------------------------------------------------------------------
     def fit(self, *, resume: bool = False) -> dict[str, Any]:
         """Train to the end of the last phase; returns the last epoch's metrics line."""
+        # One writer per run folder: a second `train --resume` of the same run is refused.
+        lock = folder_lock(self.paths.root) if self.dist.is_main else contextlib.nullcontext()
         try:
-            return self._fit(resume)
+            with lock:
+                return self._fit(resume)
         finally:
             shutdown(self.dist)
 
@@ -299,9 +295,15 @@ class Engine:
         self, model: nn.Module, optimizer: torch.optim.Optimizer, scaler: torch.amp.GradScaler
     ) -> tuple[int, int, float | None]:
         checkpoint = load_checkpoint(self.paths.last, map_location=self.device)
-        model.load_state_dict(checkpoint["state_dict"])
+        load_weights(model, checkpoint["state_dict"], self.paths.last)
         if "optimizer" in checkpoint:
-            optimizer.load_state_dict(checkpoint["optimizer"])
+            try:
+                optimizer.load_state_dict(checkpoint["optimizer"])
+            except (ValueError, KeyError, RuntimeError) as error:
+                raise SemgraspError(
+                    f"{self.paths.last}: the optimizer state does not fit this run's optimizer "
+                    f"({error}); resume with the config the run was started with"
+                ) from None
         if checkpoint.get("scaler"):
             scaler.load_state_dict(checkpoint["scaler"])
         epoch = int(checkpoint["epoch"])
@@ -460,8 +462,11 @@ class Engine:
                 optimizer=optimizer.state_dict(),
                 scaler=scaler.state_dict() if self.amp else None,
             )
+            first = not self.paths.metrics.exists()
             with open(self.paths.metrics, "a", encoding="utf-8") as handle:
                 handle.write(json.dumps(_jsonable(line)) + "\n")
+            if first:
+                note_written(self.paths.metrics)
             self._report(line)
         barrier(self.dist)
         return best

@@ -5,6 +5,19 @@ from __future__ import annotations
 from os import PathLike
 
 
+def printable(text: str) -> str:
+    """`text` with what cannot be shown or written as UTF-8 replaced by U+FFFD.
+
+    File names that are not valid UTF-8 arrive in Python as lone surrogates
+    (``surrogateescape``); printed or written to a JSON record as they are, they raise
+    `UnicodeEncodeError`.
+    """
+    try:
+        return text.encode("utf-8", "surrogateescape").decode("utf-8", "replace")
+    except UnicodeEncodeError:  # a surrogate no file name decodes to (below U+DC80)
+        return text.encode("utf-8", "surrogatepass").decode("utf-8", "replace")
+
+
 class SemgraspError(Exception):
     """Base class of the errors semgrasp raises on purpose (shown without a traceback)."""
 
@@ -18,9 +31,9 @@ class DataError(SemgraspError):
     """
 
     def __init__(self, file: str | PathLike[str] | None, field: str | None, reason: str) -> None:
-        self.file = None if file is None else str(file)
-        self.field = field
-        self.reason = reason
+        self.file = None if file is None else printable(str(file))
+        self.field = None if field is None else printable(field)
+        self.reason = printable(reason)
         super().__init__(self.__str__())
 
     def __str__(self) -> str:

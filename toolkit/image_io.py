@@ -113,6 +113,10 @@ def read_image(
             return np.asarray(oriented.convert("RGB"), dtype=np.uint8).copy()
         except (OSError, ValueError, SyntaxError) as error:
             raise DataError(label, None, f"image data is corrupt ({error})") from error
+        except MemoryError:  # a chunk length in the file claims gigabytes
+            raise DataError(
+                label, None, "image data is corrupt (it claims more memory than the machine has)"
+            ) from None
 
 
 def write_image(path: str | os.PathLike[str], image: np.ndarray, *, quality: int = 95) -> None:

@@ -128,12 +128,18 @@ class GraspNet:
         return bool(self.view.legacy_gt_crop)
 
 
-def load_segmenter(path: str | os.PathLike[str], device: Any = "cpu") -> tuple[Any, list[str]]:
-    """A ``semgrasp train seg`` checkpoint as ``(Segmenter at its training size, class names)``."""
+def load_segmenter(
+    path: str | os.PathLike[str], device: Any = "cpu", *, option: str = "the segmenter"
+) -> tuple[Any, list[str]]:
+    """A ``semgrasp train seg`` checkpoint as ``(Segmenter at its training size, class names)``;
+    another task's checkpoint is refused, the message saying `option` (e.g. ``"--seg"``)
+    needs a segmentation one."""
     from semgrasp.checkpoint import model_from_checkpoint
     from semgrasp.models.segmenter import Segmenter
 
-    model, checkpoint = model_from_checkpoint(path, map_location=device)
+    model, checkpoint = model_from_checkpoint(
+        path, map_location=device, task="segmentation", option=option
+    )
     segmenter = Segmenter.from_model(model, int(checkpoint["input_size"]), device)
     return segmenter, list(checkpoint["classes"])
 
@@ -193,12 +199,16 @@ class TaskGraspPipeline:
         mask_mode: str = "blank",
         *,
         device: Any = "cpu",
+        segmenter_option: str = "the segmenter",
         **options: Any,
     ) -> TaskGraspPipeline:
-        """Both models from ``semgrasp train seg`` / ``train grasp`` checkpoints."""
+        """Both models from ``semgrasp train seg`` / ``train grasp`` checkpoints
+        (`segmenter_option`: the option that named the first, for `load_segmenter`'s message)."""
         segmenter, classes = None, None
         if segmentation_checkpoint is not None:
-            segmenter, classes = load_segmenter(segmentation_checkpoint, device)
+            segmenter, classes = load_segmenter(
+                segmentation_checkpoint, device, option=segmenter_option
+            )
         grasp_net = GraspNet.from_checkpoint(grasp_checkpoint, device)
         return cls(segmenter, grasp_net, mask_mode, class_names=classes, **options)
 

@@ -38,11 +38,22 @@ def test_sim_grasp_bad_arguments_are_clear_errors(
     assert message in capsys.readouterr().err and not out.exists()
 
 
-def test_sim_merge_refuses_a_file_that_is_not_a_record(tmp_path, capsys):
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ("[1, 2]", "not a semgrasp record (no 'kind')"),
+        ('{"kind": "sim.grasp"}', "trials: missing: not a sim trial record"),
+        (
+            "[" * 100_000 + "]" * 100_000,
+            "nested too deeply (more than 64 levels of arrays / objects)",
+        ),
+    ],
+)
+def test_sim_merge_refuses_a_file_that_is_not_a_record(tmp_path, capsys, text, message):
     bad = tmp_path / "bad.json"
-    bad.write_text("[1, 2]")
+    bad.write_text(text)
     assert main(["sim", "merge", str(bad), "--out", str(tmp_path / "m.json")]) == 1
-    assert "not a sim trial record" in capsys.readouterr().err
+    assert capsys.readouterr().err == f"semgrasp sim merge: error: {bad}: {message}\n"
 
 
 def _trials_without_times(record):

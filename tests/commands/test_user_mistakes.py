@@ -3,11 +3,27 @@ traceback, and leaves nothing behind (issue #17's cases)."""
 
 from __future__ import annotations
 
-import pytest
+import sys
+from pathlib import Path
 
-from semgrasp.checkpoint import save_checkpoint
-from semgrasp.cli import main
-from semgrasp.models import build_model
+import pytest
+import torch
+
+sys.path.insert(0, str(Path(__file__).parents[1] / "models"))
+from grasp_scenes import write_clutter_folder  # noqa: E402
+
+from semgrasp.checkpoint import load_checkpoint, save_checkpoint  # noqa: E402
+from semgrasp.cli import main  # noqa: E402
+from semgrasp.datasets.shapes import SHAPE_CLASSES, make_shapes  # noqa: E402
+from semgrasp.datasets.voc import VOCWriter  # noqa: E402
+from semgrasp.models import build_model  # noqa: E402
+
+SEG_OPTIONS = {"width_mult": 0.5, "decoder_channels": 16, "low_project_channels": 8}
+TINY_SEG = [
+    "model.options={width_mult: 0.5, decoder_channels: 16, low_project_channels: 8}",
+    "data.size=48",
+    "train.phases=[{epochs: 1, batch_size: 4}]",
+]
 
 
 @pytest.fixture
@@ -21,6 +37,36 @@ def grasp_checkpoint(tmp_path):
         classes=[],
         state_dict=model.state_dict(),
         grasp_view={"size": 32},
+    )
+
+
+@pytest.fixture(scope="module")
+def voc(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("voc")
+    writer = VOCWriter(folder, SHAPE_CLASSES, val_fraction=0.25)
+    writer.prepare()
+    writer.finish([(s.stem, writer.write(s)) for s in make_shapes(8, 48, seed=4)])
+    return folder
+
+
+@pytest.fixture(scope="module")
+def clutter(tmp_path_factory):
+    return write_clutter_folder(tmp_path_factory.mktemp("clutter"), train=2, val=1)
+
+
+def _seg_state(classes: int) -> dict[str, torch.Tensor]:
+    return build_model("improved_deeplabv3plus", num_classes=classes, **SEG_OPTIONS).state_dict()
+
+
+def _seg_checkpoint(path, classes: int = 3, builder: str = "improved_deeplabv3plus"):
+    return save_checkpoint(
+        path,
+        task="segmentation",
+        builder=builder,
+        model_options=SEG_OPTIONS,
+        classes=["_background_", *(f"c{i}" for i in range(1, classes))],
+        state_dict=_seg_state(classes),
+        input_size=48,
     )
 
 
@@ -65,3 +111,101 @@ def test_wrong_kind_checkpoints_and_bad_sizes(tmp_path, grasp_checkpoint, capsys
 
 def test_an_unknown_suite_lists_the_shipped_ones(capsys):
     _fails_cleanly(["score", "--suite", "nosuch"], capsys, "shipped: sample")
+
+
+def test_weights_of_another_shape_for_init_or_resume_name_the_first_tensor(
+    tmp_path, voc, clutter, grasp_checkpoint, capsys
+):
+    runs = tmp_path / "runs"
+    seg = ["train", "seg", "--data", str(voc), "--runs-dir", str(runs), "--device", "cpu"]
+    five = _seg_checkpoint(tmp_path / "five.pt", classes=5)
+    expected = "the model expects (3, 16, 1, 1): the checkpoint was made for another model"
+    _fails_cleanly(
+        [*seg, "--name", "i", "--init", str(five), *TINY_SEG],
+        capsys,
+        f"{five}: head.classifier.weight has shape (5, 16, 1, 1) in the file, {expected}",
+    )
+    assert not (runs / "i").exists()
+    assert main([*seg, "--name", "r", *TINY_SEG]) == 0
+    last = runs / "r" / "checkpoints" / "last.pt"
+    fields = {k: v for k, v in load_checkpoint(last).items() if k != "checksum"}
+    save_checkpoint(last, **{**fields, "state_dict": _seg_state(5)})  # another run's weights
+    capsys.readouterr()
+    _fails_cleanly(
+        [*seg, "--name", "r", "--resume"],
+        capsys,
+        f"{last}: head.classifier.weight has shape (5, 16, 1, 1) in the file, {expected}",
+    )
+    grasp = ["train", "grasp", "--data", str(clutter), "--runs-dir", str(runs), "--device", "cpu"]
+    _fails_cleanly(  # the quick recipe's GR-ConvNet has 8 channels, the checkpoint's 4
+        [*grasp, "--name", "g", "--init", str(grasp_checkpoint)],
+        capsys,
+        f"{grasp_checkpoint}: encoder.0.0.weight has shape (4, 4, 9, 9) in the file, the model "
+        "expects (8, 4, 9, 9)",
+    )
+    _fails_cleanly(
+        [*grasp, "--name", "g", "--init", str(five)],
+        capsys,
+        "does not fit the model: the file lacks",
+        "the checkpoint was made for another model",
+    )
+
+
+def test_an_unknown_builder_is_refused_with_the_known_ones(tmp_path, voc, capsys):
+    edited = _seg_checkpoint(tmp_path / "edited.pt", builder="deeplab_v9")
+    image = str(voc / "JPEGImages" / "shapes_0000.jpg")
+    known = "unknown model builder 'deeplab_v9' (known: deeplabv3plus, ggcnn"
+    for argv in (
+        ["eval", "seg", "--checkpoint", str(edited), "--data", str(voc)],
+        ["predict", "seg", image, "--checkpoint", str(edited), "--out", str(tmp_path / "p")],
+        ["export", "--checkpoint", str(edited), "--out", str(tmp_path / "x.onnx")],
+        ["sim", "viewpoint", "--segmenter", str(edited), "--trials", "1", "--quiet"]
+        + ["--out", str(tmp_path / "v.json")],
+    ):
+        _fails_cleanly(argv, capsys, f"{edited}: builder: {known}")
+
+
+def test_a_grasp_checkpoint_where_a_segmenter_goes_and_the_reverse(
+    tmp_path, voc, clutter, grasp_checkpoint, capsys
+):
+    grasp = str(grasp_checkpoint)
+    image = str(voc / "JPEGImages" / "shapes_0000.jpg")
+    depth = str(next((clutter / "depth").iterdir()))
+    kind = f"{grasp}: a grasp checkpoint (builder grconvnet), "
+    for argv, option in (
+        (["sim", "viewpoint", "--segmenter", grasp, "--trials", "1"], "--segmenter"),
+        (
+            ["sim", "grasp", "--method", "mask-grcnn", "--segmenter", grasp, "--grasp-net", grasp]
+            + ["--trials", "1"],
+            "--segmenter",
+        ),  # fmt: skip
+        (["eval", "task-grasp", "--data", str(clutter), "--grasp", grasp, "--seg", grasp], "--seg"),
+        (["predict", "grasp", image, "--depth", depth, "--grasp", grasp, "--seg", grasp], "--seg"),
+        (["predict", "seg", image, "--checkpoint", grasp], "--checkpoint"),
+        (["export", "--checkpoint", grasp], "--checkpoint"),
+    ):
+        out = ["--quiet"] if argv[0] == "sim" else []
+        out += ["--out", str(tmp_path / "out")]
+        _fails_cleanly(argv + out, capsys, f"{kind}{option} needs a segmentation checkpoint")
+        assert not (tmp_path / "out").exists()
+    seg = str(_seg_checkpoint(tmp_path / "seg.pt"))
+    _fails_cleanly(
+        ["eval", "task-grasp", "--data", str(clutter), "--grasp", seg],
+        capsys,
+        f"{seg}: task: not a grasp-network checkpoint",
+    )
+
+
+def test_a_flipped_bit_in_a_checkpoint_is_refused(tmp_path, voc, capsys):
+    path = _seg_checkpoint(tmp_path / "x.pt")
+    weights = load_checkpoint(path)["state_dict"]["encoder.low.0.0.weight"]
+    data = bytearray(path.read_bytes())
+    offset = data.find(weights.numpy().tobytes())  # where that tensor's bytes are in the file
+    assert offset >= 0
+    data[offset + 5] ^= 0x02
+    path.write_bytes(bytes(data))
+    _fails_cleanly(
+        ["eval", "seg", "--checkpoint", str(path), "--data", str(voc)],
+        capsys,
+        f"{path}: checksum mismatch (the file is corrupt or was modified)",
+    )

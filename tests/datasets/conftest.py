@@ -15,6 +15,15 @@ from PIL import Image
 FIXTURE_LABELME = Path(__file__).resolve().parents[2].parent / "shared" / "fixtures" / "labelme"
 
 
+def tree(root: Path) -> dict[str, bytes]:
+    """Every file under `root` (relative path → bytes)."""
+    return {
+        p.relative_to(root).as_posix(): p.read_bytes()
+        for p in sorted(root.rglob("*"))
+        if p.is_file()
+    }
+
+
 def jpeg_bytes(width: int = 64, height: int = 48, *, orientation: int | None = None) -> bytes:
     """A deterministic RGB JPEG (gradient), optionally with an EXIF orientation tag."""
     y, x = np.mgrid[0:height, 0:width]

@@ -10,17 +10,9 @@ import pytest
 
 from semgrasp.datasets.convert import JOURNAL, convert
 from semgrasp.errors import SemgraspError
+from tests.datasets.conftest import tree
 
 SQUARE = [[10, 10], [30, 10], [30, 30], [10, 30]]
-
-
-def tree(root: Path) -> dict[str, bytes]:
-    """Every file under `root` (relative path → bytes)."""
-    return {
-        p.relative_to(root).as_posix(): p.read_bytes()
-        for p in sorted(root.rglob("*"))
-        if p.is_file()
-    }
 
 
 def good_and_bad(folder) -> None:
@@ -80,8 +72,19 @@ def test_non_empty_destination_is_refused_unless_overwrite_or_resume(labelme_fol
     assert (out / "precious.txt").read_text() == "keep"
     with pytest.raises(SemgraspError, match="no interrupted conversion"):
         convert(labelme_folder.root, out, from_format="labelme", to_format="coco", resume=True)
-    convert(labelme_folder.root, out, from_format="labelme", to_format="coco", overwrite=True)
-    assert not (out / "precious.txt").exists() and (out / "annotations.json").is_file()
+    assert sorted(p.name for p in out.iterdir()) == ["precious.txt"]  # nothing left behind
+    with pytest.raises(SemgraspError, match="not written by semgrasp.*precious.txt"):
+        convert(labelme_folder.root, out, from_format="labelme", to_format="coco", overwrite=True)
+    assert (out / "precious.txt").read_text() == "keep"
+    (out / "precious.txt").unlink()
+    convert(labelme_folder.root, out, from_format="labelme", to_format="coco")
+    (out / "notes.txt").write_text("mine")
+    with pytest.raises(SemgraspError, match="1 file.*semgrasp did not write.*notes.txt"):
+        convert(labelme_folder.root, out, from_format="labelme", to_format="coco", overwrite=True)
+    (out / "notes.txt").unlink()
+    convert(labelme_folder.root, out, from_format="labelme", to_format="voc", overwrite=True)
+    assert (out / "SegmentationClass" / "a.png").is_file()
+    assert not (out / "annotations.json").exists()  # the earlier COCO output was replaced
 
 
 def test_destination_overlapping_the_source_is_refused(labelme_folder):
@@ -154,8 +157,12 @@ def _write_dataset(folder, count: int) -> None:
         )
 
 
-@pytest.mark.parametrize("to", ["voc", "coco"])
-def test_kill_mid_run_then_resume_equals_an_uninterrupted_run(labelme_folder, tmp_path, to):
+@pytest.mark.parametrize(
+    ("to", "then"), [("voc", "resume"), ("coco", "resume"), ("voc", "overwrite")]
+)
+def test_kill_mid_run_then_resume_equals_an_uninterrupted_run(labelme_folder, tmp_path, to, then):
+    """kill -9 mid-run; --resume finishes it, and --overwrite (which deletes only what
+    semgrasp wrote: the killed run's files are on record) starts it again."""
     _write_dataset(labelme_folder, 120)
     reference = tmp_path / "reference"
     convert(labelme_folder.root, reference, from_format="labelme", to_format=to)
@@ -189,8 +196,11 @@ def test_kill_mid_run_then_resume_equals_an_uninterrupted_run(labelme_folder, tm
     done = len(list(parts.glob("*.json")))
     assert 10 <= done < 120, f"the kill came too late to test resuming ({done} done)"
     assert not (out / ("annotations.json" if to == "coco" else "class_names.txt")).exists()
-    summary = convert(labelme_folder.root, out, from_format="labelme", to_format=to, resume=True)
-    assert summary.resumed >= 10 and summary.resumed + summary.converted == 120
+    summary = convert(labelme_folder.root, out, from_format="labelme", to_format=to, **{then: True})
+    if then == "resume":
+        assert summary.resumed >= 10 and summary.resumed + summary.converted == 120
+    else:
+        assert summary.resumed == 0 and summary.converted == 120
     assert tree(out) == tree(reference)
 
 

@@ -26,3 +26,11 @@ def test_unreadable_items_are_listed_not_counted(labelme_folder):
     (labelme_folder.root / "b.json").write_text("{")
     stats = dataset_stats(labelme_folder.root)
     assert stats.images == 1 and len(stats.unreadable) == 1 and "b.json" in stats.unreadable[0]
+
+
+def test_a_class_name_that_is_a_formula_is_written_as_text(tmp_path):
+    from semgrasp.datasets.stats import DatasetStats, write_csv
+
+    stats = DatasetStats("d", "voc", ["_background_", '=HYPERLINK("http://x")', "-mug"])
+    text = write_csv(stats, tmp_path / "stats.csv").read_text()
+    assert "'=HYPERLINK" in text and "'-mug" in text

@@ -8,17 +8,37 @@ check`), trimmed of their per-image lists. To regenerate the goldens after a del
 
 from __future__ import annotations
 
+import contextlib
+import copy
+import csv
+import functools
+import io
 import json
+import operator
 import re
 import shutil
+from collections.abc import Iterator
 from html.parser import HTMLParser
 from pathlib import Path
+from typing import Any
 
 import pytest
 
 from semgrasp.errors import DataError
-from semgrasp.eval.leaderboard import build_leaderboard, collect_records, load_references
-from semgrasp.eval.report_writer import write_report
+from semgrasp.eval.leaderboard import (
+    LoadedRecord,
+    build_leaderboard,
+    collect_records,
+    load_references,
+)
+from semgrasp.eval.record_metrics import METRICS, metric_value
+from semgrasp.eval.report_writer import (
+    render_html,
+    render_markdown,
+    report_json,
+    table_csv,
+    write_report,
+)
 
 DATA = Path(__file__).resolve().parents[1] / "data"
 RECORDS = DATA / "records"
@@ -221,3 +241,177 @@ def test_speed_joins_only_the_same_builder_options(tmp_path):
         (tmp_path / f"bench-{name}.json").write_text(json.dumps(copy))
     (row,) = {t.key: t for t in _board([tmp_path]).tables}["segmentation"].rows
     assert row["params_m"] == 5.0 and "bench-mobile.json" in row["speed_input"]
+
+
+def _record_with(tmp_path: Path, source: str, name: str = "bad.json", **fields) -> Path:
+    record = json.loads((RECORDS / source).read_text())
+    record.update(fields)
+    path = tmp_path / name
+    path.write_text(json.dumps(record))
+    return path
+
+
+def test_a_folder_lists_what_read_record_refuses_and_reports_the_rest(tmp_path):
+    shutil.copytree(RECORDS / "sim", tmp_path / "sim")
+    (tmp_path / "deep.json").write_text("[" * 100_000 + "]" * 100_000)
+    (tmp_path / "inf.json").write_text('{"kind": "sim.grasp", "success_rate": 1e999}')
+    (tmp_path / "latin1.json").write_bytes(b'{"kind": "x\xff"}')
+    records, skipped = collect_records([tmp_path])
+    assert sorted(r.label for r in records) == [
+        "sim/sim-grasp-oracle.json",
+        "sim/sim-viewpoint.json",
+    ]
+    reasons = dict(skipped)
+    assert "nested too deeply" in reasons["deep.json"]
+    assert reasons["inf.json"].startswith("success_rate: a number beyond the float range")
+    assert "not UTF-8 text" in reasons["latin1.json"]
+    with pytest.raises(DataError, match="nested too deeply"):
+        collect_records([tmp_path / "deep.json"])  # named directly: it must be a record
+
+
+@pytest.mark.parametrize(
+    ("source", "fields", "field", "reason"),
+    [
+        ("seg/eval-seg-val.json", {"miou": "high"}, "miou", "expected a number, got 'high'"),
+        ("seg/eval-seg-val.json", {"images": 2.5}, "images", "expected a count"),
+        ("seg/eval-seg-val.json", {"model_options": ["a"]}, "model_options", "expected an object"),
+        ("seg/bench-improved_deeplabv3plus.json", {"protocol": []}, "protocol", "an object"),
+        ("seg/bench-improved_deeplabv3plus.json", {"models": {"a": 1}}, "models", "a list"),
+        ("seg/bench-improved_deeplabv3plus.json", {"models": ["m"]}, "models.0", "an object"),
+        ("grasp/eval-grasp-image.json", {"folds": 3}, "folds", "expected a list, got 3"),
+        ("grasp/eval-grasp-image.json", {"checkpoints": {"a": 1}}, "checkpoints", "a list"),
+        ("grasp/eval-grasp-image.json", {"view": "x" * 100}, "view", "got 'xxxxxxxxx"),
+        ("sim/sim-grasp-oracle.json", {"trials_scored": 1e300}, "trials_scored", "a count"),
+        ("sim/sim-grasp-oracle.json", {"success_rate_ci95": 0.5}, "success_rate_ci95", "list"),
+        ("sim/sim-grasp-oracle.json", {"success_rate_ci95": [0.5]}, "success_rate_ci95", "[low"),
+        ("sim/sim-viewpoint.json", {"final_phases": [1]}, "final_phases", "an object"),
+        ("task/eval-task-grasp.json", {"methods": {"a": 1}}, "methods[a]", "an object, got 1"),
+        (
+            "task/eval-task-grasp.json",
+            {"methods": {"a": {"correct": 5, "n": 3, "median_ms": 1, "accuracy": 1}}},
+            "methods[a].correct",
+            "5 correct of 3 queries",
+        ),
+        ("task/eval-task-grasp-by-objects.json", {"by_objects": {}}, "by_objects", "a list"),
+        ("det/eval-det-val.json", {"metrics": []}, "metrics.map", "missing"),
+    ],
+)
+def test_a_field_of_the_wrong_type_names_file_and_field(tmp_path, source, fields, field, reason):
+    path = _record_with(tmp_path, source, **fields)
+    with pytest.raises(DataError) as error:
+        _board([tmp_path])
+    assert (error.value.file, error.value.field) == (str(path), field)
+    assert reason in error.value.reason and len(error.value.reason) < 120
+
+
+@pytest.mark.parametrize(
+    ("fields", "field"),
+    [
+        ({"per_class": [1]}, "per_class.0"),
+        ({"per_class": [{"name": "a", "iou": "x"}]}, "per_class.0.iou"),
+        ({"confusion": [[1, 2], [3]]}, "confusion"),
+        ({"confusion": [[1]]}, "confusion"),  # one row, fifteen classes
+        ({"confusion": [["a"] * 15] * 15}, "confusion.0.0"),
+    ],
+)
+def test_a_broken_figure_field_names_file_and_field(tmp_path, fields, field):
+    from semgrasp.eval.report_plots import report_plots
+
+    path = _record_with(tmp_path, "seg/eval-seg-val.json", **fields)
+    with pytest.raises(DataError) as error:
+        report_plots(_board([tmp_path]))
+    assert (error.value.file, error.value.field) == (str(path), field)
+
+
+_HOSTILE = ("=x", ["a"], {"a": 1}, -1, 1e300, 10**300, None, True, [[1, 2], [3]])
+
+
+def _paths(value: Any, prefix: tuple = ()) -> Iterator[tuple]:
+    yield prefix
+    if isinstance(value, (dict, list)):
+        children = value.items() if isinstance(value, dict) else enumerate(value[:2])
+        for key, child in children:
+            yield from _paths(child, (*prefix, key))
+
+
+def _report_texts(item: LoadedRecord) -> None:
+    """Everything `semgrasp report --no-plots` makes of one record."""
+    board = build_leaderboard([item], (), {})
+    render_markdown(board, [], "t")
+    render_html(board, [], "t")
+    for table in board.tables:
+        table_csv(table.columns, table.rows)
+    json.dumps(report_json(board, []))
+
+
+def test_any_field_of_a_record_broken_gives_a_report_or_a_data_error():
+    """Every field of every test record (two entries of a list), set to each hostile value
+    or deleted: the tables, Markdown, HTML, CSV, JSON and every metric of `semgrasp score`
+    come out or raise a DataError — no other exception. (Figures: the tests above.)"""
+    for file in sorted(RECORDS.rglob("*.json")):
+        base = json.loads(file.read_text())
+        if not isinstance(base, dict) or base["kind"] == "check":
+            continue
+        metrics = {m.name for m in METRICS if m.kind == base["kind"]}
+        for path in list(_paths(base))[1:]:
+            if path == ("kind",):
+                continue
+            for value in (*_HOSTILE, "delete"):
+                record = copy.deepcopy(base)
+                parent = functools.reduce(operator.getitem, path[:-1], record)
+                if value == "delete":
+                    del parent[path[-1]]
+                else:
+                    parent[path[-1]] = value
+                with contextlib.suppress(DataError):
+                    _report_texts(LoadedRecord(file, file.name, record))
+                for metric in metrics:
+                    with contextlib.suppress(DataError):
+                        metric_value(record, metric, str(file))
+
+
+def _unescaped_pipes(line: str) -> int:
+    pipes, escaped = 0, False
+    for char in line:
+        pipes += char == "|" and not escaped
+        escaped = char == "\\" and not escaped
+    return pipes
+
+
+def test_markdown_shows_hostile_names_as_text(tmp_path):
+    run = "<img src=x onerror=alert(1)>|x\\|y\nz ![t](t.png)"  # a folder name: no /
+    _record_with(
+        tmp_path,
+        "seg/eval-seg-val.json",
+        name="<b onclick=x>r.json",
+        model="<script>alert(1)</script>",
+        checkpoint=f"runs/{run}/checkpoints/last.pt",
+    )
+    (tmp_path / "[x](javascript:alert(1)).json").write_text("{}")
+    markdown = render_markdown(_board([tmp_path]), [], "<i>title</i> & co")
+    assert markdown.startswith("# &lt;i&gt;title&lt;/i&gt; &amp; co\n")
+    for live in ("<script", "<img", "<b ", "![t](", "[x](", "\nz"):
+        assert live not in markdown, live
+    assert "&lt;script&gt;alert(1)&lt;/script&gt;" in markdown
+    assert "&lt;img src=x onerror=alert(1)&gt;\\|x\\\\\\|y z !\\[t\\](t.png)" in markdown
+    assert "\\[x\\](javascript:alert(1)).json: not a semgrasp record" in markdown
+    section = markdown.split("## Semantic segmentation")[1].split("\n\n")[2].splitlines()
+    assert len({_unescaped_pipes(line) for line in section}) == 1  # every row: 13 cells
+
+
+def test_csv_quotes_text_that_would_run_as_a_formula(tmp_path):
+    _record_with(
+        tmp_path,
+        "seg/eval-seg-val.json",
+        name="-2+3+cmd.json",
+        model='=HYPERLINK("http://t.example")',
+        data="/d/\tx",
+        miou=-0.25,
+        checkpoint=None,
+    )
+    write_report(_board([tmp_path]), tmp_path / "out", plots=False)
+    text = (tmp_path / "out" / "segmentation.csv").read_text()
+    (row,) = csv.DictReader(io.StringIO(text))
+    assert row["method"] == '\'=HYPERLINK("http://t.example")'
+    assert row["data"] == "'\tx / val" and row["record"] == "'-2+3+cmd.json"
+    assert row["miou"] == "-0.25" and row["images"] == "60"  # numbers as they are

@@ -7,7 +7,12 @@ import json
 import pytest
 import torch
 
-from semgrasp.checkpoint import load_checkpoint, model_from_checkpoint, save_checkpoint
+from semgrasp.checkpoint import (
+    content_checksum,
+    load_checkpoint,
+    model_from_checkpoint,
+    save_checkpoint,
+)
 from semgrasp.errors import DataError, SemgraspError
 from semgrasp.models import build_model
 from semgrasp.models.pretrained import (
@@ -62,6 +67,11 @@ def test_packed_weights_are_half_precision_and_load_as_the_model(zoo):
     assert [problem for _, problem in verify_zoo()] == [None]
     again = add_to_zoo(folder.parent / "run" / "last.pt", "tiny", zoo=folder)
     assert again.sha256 == entry.sha256  # packing is byte-reproducible
+
+
+def test_packed_files_carry_the_checksum_of_their_content(zoo):
+    checkpoint = load_checkpoint("zoo:tiny")  # the shipped files predate it: they have none
+    assert checkpoint["checksum"] == content_checksum(checkpoint)
 
 
 def test_a_changed_file_is_refused_before_it_is_loaded(zoo):

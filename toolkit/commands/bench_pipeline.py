@@ -44,7 +44,7 @@ def run(args: argparse.Namespace) -> int:
     else:
         net = GraspNet(build_model("grconvnet"), ViewSettings(size=args.grasp_size), device)
     if args.seg:
-        segmenter, classes = load_segmenter(args.seg, device)
+        segmenter, classes = load_segmenter(args.seg, device, option="--seg")
     else:
         classes = ["_background_", "target", "other"]
         seg_model = build_model("improved_deeplabv3plus", num_classes=len(classes))

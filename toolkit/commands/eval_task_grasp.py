@@ -119,7 +119,9 @@ def run(args: argparse.Namespace) -> int:
             GraspNet.from_checkpoint(args.channel_grasp, args.device),
             "channel",
         )
-    segmenter, classes = load_segmenter(args.seg, args.device) if args.seg else (None, None)
+    segmenter, classes = (
+        load_segmenter(args.seg, args.device, option="--seg") if args.seg else (None, None)
+    )
 
     def background(sample):
         return None if sample.semantic is None else sample.semantic == 0

@@ -37,7 +37,9 @@ def run(args: argparse.Namespace) -> int:
     from semgrasp.models.export import OnnxModel, export_onnx
 
     if args.checkpoint:
-        model, checkpoint = model_from_checkpoint(args.checkpoint)
+        model, checkpoint = model_from_checkpoint(
+            args.checkpoint, task="segmentation", option="--checkpoint"
+        )
         default = checkpoint.get("input_size") or 512
     else:
         model = build_model(args.model, num_classes=args.num_classes).eval()

@@ -66,7 +66,7 @@ def run(args: argparse.Namespace) -> int:
     depth = read_depth(args.depth, max_pixels=args.max_pixels)
     seg = args.seg if args.mask_mode != "none" else None
     pipeline = TaskGraspPipeline.from_checkpoints(
-        seg, args.grasp, args.mask_mode, device=args.device
+        seg, args.grasp, args.mask_mode, device=args.device, segmenter_option="--seg"
     )
     result = pipeline.predict(rgb, depth, args.target)
     out = Path(args.out) if args.out else Path(args.image).with_suffix(".grasp.json")

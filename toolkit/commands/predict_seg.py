@@ -36,7 +36,9 @@ def run(args: argparse.Namespace) -> int:
         size = int(args.size or checkpoint.get("input_size") or 512)
         segmenter = Segmenter(OnnxModel(args.onnx), size)
     else:
-        model, checkpoint = model_from_checkpoint(args.checkpoint)
+        model, checkpoint = model_from_checkpoint(
+            args.checkpoint, task="segmentation", option="--checkpoint"
+        )
         size = int(args.size or checkpoint.get("input_size") or 512)
         segmenter = Segmenter.from_model(model, size, pick_device(args.device))
     out = Path(args.out)

@@ -13,23 +13,17 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    import json
-
     from rich.console import Console
 
     from semgrasp.errors import DataError, SemgraspError
-    from semgrasp.records import make_record, write_record
+    from semgrasp.records import make_record, read_record, write_record
     from semgrasp.sim import grasp_trials, viewpoint_trials
     from semgrasp.sim.trial_runner import merge_records
 
     records = []
     for path in args.records:
-        try:
-            with open(path, encoding="utf-8") as handle:
-                record = json.load(handle)
-        except (OSError, json.JSONDecodeError) as error:
-            raise DataError(path, "-", f"not a readable JSON record ({error})") from error
-        if not isinstance(record, dict) or "trials" not in record:
+        record = read_record(path)
+        if "trials" not in record:
             raise DataError(path, "trials", "missing: not a sim trial record")
         records.append(record)
     kinds = {"sim.grasp": grasp_trials.summarise, "sim.viewpoint": viewpoint_trials.summarise}

@@ -43,9 +43,11 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 
 def _stems(args: argparse.Namespace, reader) -> list[str]:
+    import sys
     from pathlib import Path
 
     from semgrasp.errors import DataError
+    from semgrasp.paths import check_name
 
     if args.stems:
         try:
@@ -53,7 +55,13 @@ def _stems(args: argparse.Namespace, reader) -> list[str]:
         except (OSError, UnicodeDecodeError) as error:
             raise DataError(args.stems, None, f"cannot read ({error})") from None
         return [line.strip() for line in lines if line.strip()]
-    return [reader.stem(item) for item in reader.items()]
+    stems = []
+    for item in reader.items():
+        try:
+            stems.append(check_name(reader.stem(item), file=item, field="stem"))
+        except DataError as error:
+            print(f"warning: {error}; left out of the split", file=sys.stderr)
+    return stems
 
 
 def run(args: argparse.Namespace) -> int:
