@@ -12,7 +12,10 @@ Extra keys (ignored by pycocotools and other COCO tools):
 * annotation ``grasps``: the instance's grasps, a list of ``[cx, cy, theta, opening, jaw]``
   (pixels, radians, the convention of ``docs/conventions.md``);
 * image ``grasps`` / ``negative_grasps``: grasps tied to no instance, and labelled negatives;
-* image ``ignore_mask``: compressed RLE of the void (255) pixels of the label map.
+* image ``ignore_mask``: compressed RLE of the void (255) pixels of the label map;
+* annotation ``object_id`` / image ``scene``: the physical object an instance is and the scene
+  a view shows, where known (`semgrasp synth` writes both), for object-wise and scene-grouped
+  splits (`semgrasp.datasets.splits`).
 
 Reading: polygons, compressed and uncompressed RLE are accepted; crowd annotations
 (``iscrowd: 1``) become void (255) in the label map rather than instances; a category named
@@ -311,7 +314,10 @@ class COCOReader(Reader):
             image_size=(height, width),
             class_names=list(self.class_names()),
             source=str(path),
-            meta={"coco_image_id": image["id"]},
+            meta={
+                "coco_image_id": image["id"],
+                **({"scene_id": str(image["scene"])} if "scene" in image else {}),
+            },
         )
         ignore = np.zeros((height, width), dtype=bool)
         if image.get("ignore_mask") is not None:
@@ -343,7 +349,15 @@ class COCOReader(Reader):
                     grasps=_grasps(
                         annotation.get("grasps"), path, f"{spot}.grasps", (height, width)
                     ),
-                    attributes={"coco_id": annotation.get("id"), "category_id": category},
+                    attributes={
+                        "coco_id": annotation.get("id"),
+                        "category_id": category,
+                        **(
+                            {"object_id": str(annotation["object_id"])}
+                            if "object_id" in annotation
+                            else {}
+                        ),
+                    },
                 )
             )
         sample.numbered_instances()
@@ -404,8 +418,12 @@ class COCOWriter(Writer):
             }
             if instance.grasps.size:
                 annotation["grasps"] = as_grasps(instance.grasps).tolist()
+            if "object_id" in instance.attributes:
+                annotation["object_id"] = str(instance.attributes["object_id"])
             annotations.append(annotation)
         image: dict[str, Any] = {"file_name": file_name, "height": height, "width": width}
+        if "scene_id" in sample.meta:
+            image["scene"] = str(sample.meta["scene_id"])
         if sample.semantic is not None and (sample.semantic == IGNORE_INDEX).any():
             image["ignore_mask"] = encode_rle(sample.semantic == IGNORE_INDEX)
         if sample.grasps.size:

@@ -323,6 +323,21 @@ def object_ids_from_coco(
     return mapping
 
 
+def scene_ids_from_coco(path: str | os.PathLike[str]) -> dict[str, str]:
+    """{image stem: scene} from the images' ``scene`` key of a COCO instances file (the views
+    `semgrasp synth` renders of one scene); {} when the file names no scene."""
+    try:
+        document = json.loads(Path(path).read_text(encoding="utf-8-sig"))
+    except (OSError, ValueError) as error:
+        raise DataError(path, None, f"cannot read scene ids ({error})") from None
+    images = document.get("images") if isinstance(document, dict) else None
+    return {
+        Path(str(image["file_name"]).replace("\\", "/")).stem: str(image["scene"])
+        for image in images or []
+        if isinstance(image, dict) and "file_name" in image and "scene" in image
+    }
+
+
 def read_object_ids(path: str | os.PathLike[str]) -> dict[str, str | list[str]]:
     """Object ids from a file: a COCO instances JSON (each annotation's ``object_id``), JSON
     ``{stem: id or [ids]}``, or a Cornell-style ``z.txt``."""

@@ -153,7 +153,8 @@ class SceneGenerator:
                 }
             else:
                 grasps = view_grasps(objects, object_poses, view)
-            stem = f"{self.preset.name}_{index:05d}_{view_name}"
+            scene_id = f"{self.preset.name}_{index:05d}"
+            stem = f"{scene_id}_{view_name}"
             instances, semantic = [], np.zeros(view.objects.shape, np.uint8)
             instance_map = np.zeros(view.objects.shape, np.uint16)
             for number, obj in enumerate(objects, start=1):
@@ -169,7 +170,8 @@ class SceneGenerator:
                         class_id=obj.class_id,
                         instance_id=instance_id,
                         grasps=grasps[number - 1],
-                        attributes={"object": number - 1},
+                        # object identity for object-wise splits: one scene's objects
+                        attributes={"object": number - 1, "object_id": f"{scene_id}/{number - 1}"},
                     )
                 )
             samples.append(
@@ -186,6 +188,7 @@ class SceneGenerator:
                     meta={
                         "camera": {"K": view.K.tolist(), "T_world_camera": view.pose.tolist()},
                         "scene": index,
+                        "scene_id": scene_id,
                         "view": view_name,
                         "layout": layout,
                         **validation,

@@ -33,7 +33,12 @@ HALF_PI = math.pi / 2
 def grasp_array(g: object, name: str = "grasps", *, file: str | None = None) -> np.ndarray:
     """`g` as an (N, 5) float64 grasp array (one grasp of 5 numbers becomes (1, 5); empty
     input (0, 5)); otherwise a `DataError` naming `file` and the field `name`."""
-    array = np.asarray([] if g is None else g, dtype=np.float64)
+    try:
+        array = np.asarray([] if g is None else g, dtype=np.float64)
+    except (TypeError, ValueError, OverflowError):  # ragged rows, text, huge integers
+        raise DataError(
+            file, name, "grasps must be (N, 5) numbers (cx, cy, theta, opening, jaw)"
+        ) from None
     if array.size == 0:
         return np.zeros((0, 5), dtype=np.float64)
     if array.ndim == 1 and array.shape[0] == 5:

@@ -100,12 +100,13 @@ def test_wrong_kind_checkpoints_and_bad_sizes(tmp_path, grasp_checkpoint, capsys
         capsys,
         "a grasp checkpoint, not a segmentation one",
     )
-    _fails_cleanly(
-        ["eval", "seg", "--checkpoint", str(grasp_checkpoint), "--data", str(tmp_path)]
-        + ["--size", "-5"],
-        capsys,
-        "--size -5",
-    )
+    for size in ("-5", "0", "160x", "96x64"):
+        _fails_cleanly(
+            ["eval", "seg", "--checkpoint", str(grasp_checkpoint), "--data", str(tmp_path)]
+            + ["--size", size],
+            capsys,
+            f"--size {size}",
+        )
     _fails_cleanly(["check", str(tmp_path / "nonexist")], capsys, "no such file or folder")
 
 

@@ -499,6 +499,10 @@ KNOWN: dict[str, tuple[str, Case]] = {
         "coco",
         _coco(annotation={"segmentation": [[0, 0, 4, 0, 4, 4]], "grasps": [[[0.5], 1, 1, 1, 1]]}),
     ),
+    "coco-ragged-grasp-rows": (  # found by the 10 000-example run after the first fixes
+        "coco",
+        _coco(annotation={"segmentation": [[0, 0, 4, 0, 4, 4]], "grasps": [[1, 2, 3, 4, 5], [1]]}),
+    ),
     "coco-nul-in-file_name": ("coco", _coco({"file_name": "a\x00.png"})),
     "coco-surrogate-in-file_name": ("coco", _coco({"file_name": "\ud800.png"})),
     "cornell-superscript-image-id-in-z": ("cornell", _cornell({"z.txt": "² 1 cup\n".encode()})),

@@ -103,3 +103,22 @@ def test_refuses_a_non_empty_folder(dataset):
 
     with pytest.raises(SemgraspError, match="not empty"):
         generate(dataset, "demo", scenes=1)
+
+
+@pytest.mark.parametrize("extra", [[], ["--object-wise"]], ids=["plain", "object-wise"])
+def test_kfold_keeps_each_scene_in_one_fold_with_no_rule(dataset, tmp_path, capsys, extra):
+    from semgrasp.datasets.splits import read_split
+
+    document = json.loads((dataset / "annotations.json").read_text())
+    assert all("object_id" in a for a in document["annotations"])
+    assert all("scene" in image for image in document["images"])
+    out = tmp_path / "split.json"
+    argv = ["split", str(dataset), "--format", "coco", "--kind", "kfold", "--folds", "2"]
+    assert main([*argv, *extra, "--out", str(out)]) == 0
+    scene = lambda stem: stem.rsplit("_", 1)[0]  # noqa: E731
+    folds = read_split(out)
+    assert len(folds) == 2
+    for train, val in folds:
+        assert val and not {scene(s) for s in train} & {scene(s) for s in val}
+    assert json.loads(out.read_text())["object_disjoint"] is True
+    capsys.readouterr()

@@ -5,6 +5,7 @@ from __future__ import annotations
 import contextlib
 import datetime as dt
 import os
+import re
 from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
@@ -12,16 +13,22 @@ from typing import Any
 from semgrasp.errors import SemgraspError
 
 
-def parse_size(text: str) -> tuple[int, int]:
-    """``512`` or ``640x480`` (W×H, as on every semgrasp command line) → (height, width)."""
-    width, _, height = text.lower().partition("x")
-    try:
-        w, h = int(width), int(height or width)
-    except ValueError:
-        raise SemgraspError(f"--size: expected N or WxH, got {text!r}") from None
-    if w < 16 or h < 16:
-        raise SemgraspError(f"--size: at least 16 pixels a side, got {text!r}")
-    return h, w
+def parse_size(
+    text: str, *, flag: str = "--size", square: bool = False, minimum: int = 16
+) -> tuple[int, int]:
+    """``512`` or ``640x480`` (W×H pixels, as on every semgrasp command line) → (height,
+    width). Anything else is an error naming `flag`: ``160x``, ``x120``, ``0``, ``-5``, a side
+    under `minimum` pixels, or, with `square` (a network input that is square), ``96x64``."""
+    match = re.fullmatch(r"\s*(\d+)(?:\s*[xX×]\s*(\d+))?\s*", text)
+    if match is None:
+        raise SemgraspError(f"{flag} {text}: expected N or WxH in pixels (512, 640x480)")
+    width = int(match[1])
+    height = int(match[2]) if match[2] is not None else width
+    if width < minimum or height < minimum:
+        raise SemgraspError(f"{flag} {text}: at least {minimum} pixels a side")
+    if square and width != height:
+        raise SemgraspError(f"{flag} {text}: this input is square; give N or NxN")
+    return height, width
 
 
 @contextlib.contextmanager

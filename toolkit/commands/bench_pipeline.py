@@ -13,8 +13,8 @@ def configure(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("--grasp", help="grasp checkpoint (default: random-weight grconvnet)")
     parser.add_argument("--size", default="320x240", help="input image WxH (320x240)")
-    parser.add_argument("--seg-size", type=int, default=320, help="segmentation input (320)")
-    parser.add_argument("--grasp-size", type=int, default=224, help="grasp-net input (224)")
+    parser.add_argument("--seg-size", default="320", help="segmentation input, N or NxN (320)")
+    parser.add_argument("--grasp-size", default="224", help="grasp-net input, N or NxN (224)")
     parser.add_argument("--repeats", type=int, default=20, help="timed runs of each (20)")
     parser.add_argument("--warmup", type=int, default=3, help="untimed runs first (3)")
     parser.add_argument("--threads", type=int, help="torch threads (default: torch's)")
@@ -39,16 +39,18 @@ def run(args: argparse.Namespace) -> int:
         torch.set_num_threads(args.threads)
     device = torch.device(args.device)
     height, width = parse_size(args.size)
+    seg_size = parse_size(args.seg_size, flag="--seg-size", square=True)[0]
+    grasp_size = parse_size(args.grasp_size, flag="--grasp-size", square=True)[0]
     if args.grasp:
         net = GraspNet.from_checkpoint(args.grasp, device)
     else:
-        net = GraspNet(build_model("grconvnet"), ViewSettings(size=args.grasp_size), device)
+        net = GraspNet(build_model("grconvnet"), ViewSettings(size=grasp_size), device)
     if args.seg:
         segmenter, classes = load_segmenter(args.seg, device, option="--seg")
     else:
         classes = ["_background_", "target", "other"]
         seg_model = build_model("improved_deeplabv3plus", num_classes=len(classes))
-        segmenter = Segmenter.from_model(seg_model, args.seg_size, device)
+        segmenter = Segmenter.from_model(seg_model, seg_size, device)
     rng = np.random.default_rng(0)
     rgb = rng.integers(0, 255, (height, width, 3), dtype=np.uint8)
     depth = (0.5 + 0.01 * rng.random((height, width))).astype(np.float32)

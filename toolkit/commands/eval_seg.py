@@ -11,7 +11,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--data", required=True, help="VOC segmentation folder")
     parser.add_argument("--split", default="val", help="ImageSets/Segmentation/<split>.txt")
     parser.add_argument(
-        "--size", type=int, help="inference size in px (default: the training size)"
+        "--size", help="inference size: N or NxN pixels (default: the training size)"
     )
     parser.add_argument("--device", default="auto", help="auto (default), cpu, cuda …")
     parser.add_argument("--out", help="JSON record (default: <run>/eval-<split>.json)")
@@ -21,17 +21,17 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from semgrasp.checkpoint import model_from_checkpoint, record_dir
+    from semgrasp.commands.arguments import parse_size
     from semgrasp.datasets.segmentation_dataset import VOCSource
     from semgrasp.distributed import pick_device
-    from semgrasp.errors import DataError, SemgraspError
+    from semgrasp.errors import DataError
     from semgrasp.eval.segmentation_plot import plot_confusion
     from semgrasp.models.segmenter import Segmenter
     from semgrasp.records import make_record, write_record
     from semgrasp.segmentation_task import score_segmenter
 
     checkpoint_path = Path(args.checkpoint)
-    if args.size is not None and args.size < 1:
-        raise SemgraspError(f"--size {args.size}: the network input side in pixels, at least 1")
+    chosen = parse_size(args.size, square=True)[0] if args.size is not None else None
     model, checkpoint = model_from_checkpoint(checkpoint_path)
     if checkpoint.get("task") != "segmentation":
         raise DataError(
@@ -48,7 +48,7 @@ def run(args: argparse.Namespace) -> int:
             None,
             f"{len(source.class_names())} classes, but the checkpoint has {len(classes)}",
         )
-    size = int(args.size or checkpoint.get("input_size") or 512)
+    size = int(chosen or checkpoint.get("input_size") or 512)
     segmenter = Segmenter.from_model(model, size, pick_device(args.device))
     metric = score_segmenter(segmenter, source, classes, max_pixels=args.max_pixels)
     summary = metric.summary()

@@ -15,7 +15,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("--out", default="predictions", help="output folder")
     parser.add_argument(
-        "--size", type=int, help="inference size in px (default: the training size)"
+        "--size", help="inference size: N or NxN pixels (default: the training size)"
     )
     parser.add_argument("--device", default="auto", help="auto (default), cpu, cuda …")
     parser.add_argument("--max-pixels", type=int, help="refuse images larger than this")
@@ -23,23 +23,25 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from semgrasp.checkpoint import load_checkpoint, model_from_checkpoint
+    from semgrasp.commands.arguments import parse_size
     from semgrasp.datasets.voc import overlay, write_palette_png
     from semgrasp.distributed import pick_device
     from semgrasp.errors import DataError
     from semgrasp.image_io import read_image, write_image
     from semgrasp.models.segmenter import Segmenter
 
+    chosen = parse_size(args.size, square=True)[0] if args.size is not None else None
     if args.onnx:
         from semgrasp.models.export import OnnxModel
 
         checkpoint = load_checkpoint(args.checkpoint)
-        size = int(args.size or checkpoint.get("input_size") or 512)
+        size = int(chosen or checkpoint.get("input_size") or 512)
         segmenter = Segmenter(OnnxModel(args.onnx), size)
     else:
         model, checkpoint = model_from_checkpoint(
             args.checkpoint, task="segmentation", option="--checkpoint"
         )
-        size = int(args.size or checkpoint.get("input_size") or 512)
+        size = int(chosen or checkpoint.get("input_size") or 512)
         segmenter = Segmenter.from_model(model, size, pick_device(args.device))
     out = Path(args.out)
     failed = 0

@@ -94,11 +94,23 @@ def run(args: argparse.Namespace) -> int:
         object_ids, source = splits.object_ids_from_samples(reader), "dataset"
     if not wants_ids:
         object_ids, source = None, None
+    kind = args.kind
+    scenes = {}
+    if (
+        not wants_ids
+        and not args.legacy_sequential
+        and getattr(reader, "format_name", "") == "coco"
+    ):
+        scenes = splits.scene_ids_from_coco(reader.json_file)
+    if scenes:  # views of one scene are not independent images: keep each scene on one side
+        object_ids, source = scenes, "scene"
+        kind = "object" if kind == "image" else kind
+        print(f"the views of each of {len(set(scenes.values()))} scenes stay together")
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         folds, how = splits.make_split(
             stems,
-            args.kind,
+            kind,
             val_fraction=args.val_fraction,
             folds=args.folds,
             seed=args.seed,
@@ -108,6 +120,8 @@ def run(args: argparse.Namespace) -> int:
     for warning in caught:
         print(f"warning: {warning.message}", file=sys.stderr)
     how.update(dataset=args.dataset or args.stems, format=args.source_format, object_ids=source)
+    if scenes:
+        how.update(split_kind=args.kind, grouped_by="scene")
     path = splits.write_split(args.out, folds, **how)
     if args.lists:
         splits.write_split_lists(args.lists, folds)

@@ -1,0 +1,49 @@
+import pytest
+
+from semgrasp.commands.arguments import parse_size
+from semgrasp.errors import SemgraspError
+
+
+@pytest.mark.parametrize(
+    ("text", "expected"),
+    [
+        ("512", (512, 512)),
+        ("640x480", (480, 640)),
+        ("160X120", (120, 160)),
+        (" 96 x 96 ", (96, 96)),
+    ],
+)
+def test_sizes_are_n_or_w_by_h(text, expected):
+    assert parse_size(text) == expected
+
+
+@pytest.mark.parametrize(
+    ("text", "reason"),
+    [
+        ("160x", "expected N or WxH"),
+        ("x120", "expected N or WxH"),
+        ("-5", "expected N or WxH"),
+        ("12.5", "expected N or WxH"),
+        ("0", "at least 16"),
+        ("160x0", "at least 16"),
+        ("", "expected N or WxH"),
+    ],
+)
+def test_malformed_sizes_name_the_flag(text, reason):
+    with pytest.raises(SemgraspError, match=reason) as info:
+        parse_size(text, flag="--seg-size")
+    assert str(info.value).startswith(f"--seg-size {text}")
+
+
+def test_a_square_input_refuses_two_sides():
+    assert parse_size("96x96", square=True) == (96, 96)
+    with pytest.raises(SemgraspError, match="square"):
+        parse_size("96x64", square=True)
+
+
+def test_synth_no_longer_reads_160x_as_160x160(tmp_path, capsys):
+    from semgrasp.cli import main
+
+    assert main(["synth", str(tmp_path / "out"), "--size", "160x", "--scenes", "1"]) != 0
+    assert "--size 160x: expected N or WxH" in capsys.readouterr().err
+    assert not (tmp_path / "out").exists()
