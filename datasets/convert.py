@@ -38,6 +38,7 @@ from typing import Any
 
 from semgrasp.atomic import atomic_write_json, remove_stale_temporaries
 from semgrasp.datasets.formats import (
+    CONTENTS,
     Reader,
     Writer,
     get_format,
@@ -64,7 +65,9 @@ class Skipped:
 @dataclass
 class ConvertSummary:
     """What a conversion did. `converted` counts samples done in this run, `resumed` those
-    an earlier, interrupted run had done; `files` are the writer's aggregate files."""
+    an earlier, interrupted run had done; `files` are the writer's aggregate files; `lost`
+    the contents the target format cannot hold that some sample had; `warnings` every
+    warning's text and `warning_counts` their number per `DataWarning` code."""
 
     source: str
     dest: str
@@ -76,6 +79,7 @@ class ConvertSummary:
     skipped: list[Skipped] = field(default_factory=list)
     warnings: list[str] = field(default_factory=list)
     lost: list[str] = field(default_factory=list)
+    warning_counts: dict[str, int] = field(default_factory=dict)
     class_names: list[str] = field(default_factory=list)
     files: list[str] = field(default_factory=list)
     workers: int = 1
@@ -200,21 +204,39 @@ def _describe(error: BaseException) -> str:
     return f"{type(error).__name__}: {error}"
 
 
-def _convert_one(item: str) -> tuple[str, dict[str, Any] | None, str | None, list[str]]:
-    """(item, part or None, skip reason or None, warnings) for one item."""
+def contents_of(sample: Any) -> list[str]:
+    """The `CONTENTS` a sample actually holds (in that order)."""
+    held = {
+        "image": sample.image is not None or sample.image_file is not None,
+        "depth": sample.depth is not None,
+        "semantic": sample.semantic is not None and bool(sample.semantic.any()),
+        "instances": bool(sample.instances),
+        "grasps": bool(sample.all_grasps().size),
+        "negative_grasps": bool(sample.negative_grasps.size),
+    }
+    return [name for name in CONTENTS if held[name]]
+
+
+Converted = tuple[str, dict[str, Any] | None, str | None, list[tuple[str, str]], list[str]]
+
+
+def _convert_one(item: str) -> Converted:
+    """(item, part or None, skip reason or None, warnings as (code, text), the contents the
+    sample held) for one item."""
     reader: Reader = _STATE["reader"]
     writer: Writer = _STATE["writer"]
     sample = None
     try:
         sample = reader.read(item)
         sample.validate()
+        contents = contents_of(sample)
         part = writer.write(sample)
-        record = {"item": item, "part": part}
+        record = {"item": item, "part": part, "contents": contents}
         atomic_write_json(_STATE["journal"] / f"{reader.stem(item)}.json", record, indent=None)
     except Exception as error:  # one bad item must not stop the others
-        warnings = [str(w) for w in sample.warnings] if sample is not None else []
-        return item, None, _describe(error), warnings
-    return item, part, None, [str(w) for w in sample.warnings]
+        warnings = [(w.code, str(w)) for w in sample.warnings] if sample is not None else []
+        return item, None, _describe(error), warnings, []
+    return item, part, None, [(w.code, str(w)) for w in sample.warnings], contents
 
 
 # -- the destination and its journal ----------------------------------------------------
@@ -262,10 +284,10 @@ def _job(
     )
 
 
-def _prepare_dest(dest: Path, job: dict[str, Any], *, resume: bool) -> dict:
+def _prepare_dest(dest: Path, job: dict[str, Any], *, resume: bool, held: set[str]) -> dict:
     """Start the journal of `dest` (claimed by `output_folder`: empty, or cleared of what
     semgrasp wrote) or, with `resume`, read it; returns the parts already done
-    ({stem: (item, part)})."""
+    ({stem: (item, part)}) and adds the contents their samples held to `held`."""
     journal = dest / JOURNAL
     done: dict[str, tuple[str, dict[str, Any]]] = {}
     if resume and any(path.name != LEDGER for path in dest.iterdir()):
@@ -287,6 +309,7 @@ def _prepare_dest(dest: Path, job: dict[str, Any], *, resume: bool) -> dict:
             try:
                 record = json.loads(part_file.read_text(encoding="utf-8"))
                 done[part_file.stem] = (record["item"], record["part"])
+                held.update(record.get("contents", CONTENTS))
             except (OSError, ValueError, KeyError):
                 part_file.unlink()  # unreadable: that sample is converted again
         return done
@@ -386,7 +409,8 @@ def convert(
     with output_folder(
         dest, overwrite=overwrite, resume=resume, resumable=True, what="the destination"
     ):
-        done = _prepare_dest(dest, job, resume=resume)
+        held: set[str] = set()
+        done = _prepare_dest(dest, job, resume=resume, held=held)
         writer.prepare()
         journal = dest / JOURNAL / "parts"
         todo: list[str] = []
@@ -401,9 +425,12 @@ def convert(
         try:
             if progress:
                 progress(summary.resumed, len(stem_of))
-            for item, part, reason, warnings in _finishing(results, todo, finished):
+            for item, part, reason, warnings, contents in _finishing(results, todo, finished):
                 finished.add(item)
-                summary.warnings.extend(warnings)
+                held.update(contents)
+                for code, text in warnings:
+                    summary.warnings.append(text)
+                    summary.warning_counts[code] = summary.warning_counts.get(code, 0) + 1
                 if reason is not None:
                     summary.skipped.append(Skipped(item, reason))
                     if strict:
@@ -420,6 +447,8 @@ def convert(
             parts = [(stem_of[i], done[stem_of[i]][1]) for i in items if stem_of.get(i) in done]
             summary.files = [str(path) for path in writer.finish(parts)]
             shutil.rmtree(dest / JOURNAL, ignore_errors=True)
+    # what the target cannot hold and some sample of the source had
+    summary.lost = [name for name in summary.lost if name in held]
     summary.seconds = time.perf_counter() - started
     return summary
 

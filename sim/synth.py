@@ -67,6 +67,7 @@ PRESETS = {
     preset.name: preset
     for preset in (
         Preset("dense", "dense", (8, 14), 2, (640, 480)),
+        Preset("stacked", "stacked", (8, 14), 2, (640, 480)),
         Preset("discrete", "discrete", (3, 8), 2, (640, 480)),
         Preset("demo", "mixed", (4, 9), 1, (160, 120)),
     )

@@ -47,3 +47,35 @@ def test_synth_no_longer_reads_160x_as_160x160(tmp_path, capsys):
     assert main(["synth", str(tmp_path / "out"), "--size", "160x", "--scenes", "1"]) != 0
     assert "--size 160x: expected N or WxH" in capsys.readouterr().err
     assert not (tmp_path / "out").exists()
+
+
+def test_every_command_defaults_device_to_auto():
+    """`--device` means the same everywhere: ``auto`` unless given (training takes its
+    recipe's, whose default is ``auto`` too)."""
+    import argparse
+    import importlib
+
+    from semgrasp.cli import COMMANDS
+    from semgrasp.engine import TRAIN_DEFAULTS
+
+    assert TRAIN_DEFAULTS["device"] == "auto"
+    seen = []
+    for command in COMMANDS:
+        parser = argparse.ArgumentParser()
+        importlib.import_module(command.module).configure(parser)
+        for action in parser._actions:
+            if "--device" in action.option_strings:
+                seen.append(command.name)
+                expected = None if command.name.startswith("train") else "auto"
+                assert action.default == expected, command.name
+    assert len(seen) >= 10
+
+
+def test_scene_presets_are_named_alike():
+    """Every layout `sim grasp --preset` offers is a `synth --preset` too."""
+    from semgrasp.commands.synth import PRESET_NAMES
+    from semgrasp.sim.grasp_trials import PRESETS as TRIAL_PRESETS
+    from semgrasp.sim.synth import PRESETS
+
+    assert set(PRESET_NAMES) == set(PRESETS)
+    assert set(TRIAL_PRESETS) <= set(PRESETS)

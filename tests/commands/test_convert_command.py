@@ -39,7 +39,8 @@ def test_convert_prints_a_summary_and_writes_a_record(instance, tmp_path, capsys
     assert code == 0
     text = capsys.readouterr().out
     assert "converted 3 of 3 item(s)" in text and "with 2 worker(s)" in text
-    assert "cannot hold" in text and "grasps" in text  # what VOC would drop
+    assert "cannot hold" not in text  # VOC holds no grasps, but these files have none
+    assert "class ids follow the labels in alphabetical order" not in text  # --labels given
     assert "self-intersecting" in text and "clipped" in text
     assert f"wrote {out / 'class_names.txt'}" in text
     data = json.loads(record.read_text())
@@ -156,3 +157,27 @@ def test_pixel_limit_and_outside_root_flags(tmp_path, capsys):
     )
     assert "exceeds the limit of 100" in capsys.readouterr().out
     assert main([*arguments, "--quiet", "--overwrite", "--allow-outside-root"]) == 0
+
+
+def test_notices_say_what_matters_once(tmp_path, capsys):
+    """ "cannot hold" only for what the source has, warnings counted by kind with a few
+    examples each, and the alphabetical class ids said when there is no labels file."""
+    from tests.datasets.conftest import LabelMeFolder
+
+    folder = LabelMeFolder(tmp_path / "labelme")
+    grasp = [[10, 10], [30, 10], [30, 20], [10, 20]]
+    for index in range(8):  # eight files, each with one shape past the border: clipped
+        shapes = [folder.shape("zebra", [[-5, 0], [20, 0], [20, 20]]), folder.shape("ant", grasp)]
+        if index == 0:
+            shapes.append(folder.shape("grasp", grasp))
+        folder.add(f"a{index}", shapes)
+    record = tmp_path / "summary.json"
+    argv = ["convert", "--from", "labelme", "--to", "voc", str(folder.root), str(tmp_path / "o")]
+    assert main([*argv, "--grasp-label", "grasp", "--quiet", "--summary", str(record)]) == 0
+    text = capsys.readouterr().out
+    assert "--to voc cannot hold: grasps" in text
+    assert "9 warning(s) (8 clipped, 1 lost)" in text
+    assert text.count("outside the 64x48 image") == 3
+    assert "… and 5 more like them" in text
+    assert "alphabetical order (1 ant, 2 zebra)" in text
+    assert len(json.loads(record.read_text())["warnings"]) == 9

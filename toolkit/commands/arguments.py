@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import argparse
 import contextlib
 import datetime as dt
 import os
@@ -29,6 +30,14 @@ def parse_size(
     if square and width != height:
         raise SemgraspError(f"{flag} {text}: this input is square; give N or NxN")
     return height, width
+
+
+def add_device_argument(parser: argparse.ArgumentParser) -> None:
+    """``--device``, the same on every command: ``auto`` (the GPU when there is one, else the
+    CPU), ``cpu``, ``cuda``, ``cuda:1`` …; resolve it with `semgrasp.distributed.pick_device`."""
+    parser.add_argument(
+        "--device", default="auto", help="auto (default: a GPU when there is one), cpu, cuda …"
+    )
 
 
 @contextlib.contextmanager

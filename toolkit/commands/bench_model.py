@@ -8,9 +8,11 @@ from typing import Any
 
 def add_common(parser: argparse.ArgumentParser) -> None:
     """The options `bench model` and `bench compare` share."""
+    from semgrasp.commands.arguments import add_device_argument
+
     parser.add_argument("--size", default="512", help="input size: N or WxH pixels (default 512)")
     parser.add_argument("--batch", type=int, default=1)
-    parser.add_argument("--device", default="cpu", help="cpu (default), cuda, cuda:1 …")
+    add_device_argument(parser)
     parser.add_argument("--threads", type=int, help="CPU threads (torch and onnxruntime)")
     parser.add_argument("--dtype", default="float32", choices=["float32", "float16", "bfloat16"])
     parser.add_argument("--warmup", type=int, default=5)
@@ -27,6 +29,7 @@ def add_common(parser: argparse.ArgumentParser) -> None:
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
+
     parser.add_argument("model", help="registered model name")
     parser.add_argument(
         "--runtime",
@@ -98,7 +101,10 @@ def execute(kind: str, specs: list, args: argparse.Namespace) -> dict[str, Any]:
 
 
 def run(args: argparse.Namespace) -> int:
+    from semgrasp.distributed import pick_device
     from semgrasp.eval.speed import ModelSpec
+
+    args.device = str(pick_device(args.device))  # auto: a GPU when there is one
 
     options = parse_options(args.option)
     runtimes = ["onnx", "eager"] if args.runtime == "both" else [args.runtime]

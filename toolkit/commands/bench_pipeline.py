@@ -7,6 +7,8 @@ from pathlib import Path
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
+    from semgrasp.commands.arguments import add_device_argument
+
     parser.add_argument(
         "--seg",
         help="segmentation checkpoint (default: random-weight improved_deeplabv3plus, speed only)",
@@ -18,7 +20,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--repeats", type=int, default=20, help="timed runs of each (20)")
     parser.add_argument("--warmup", type=int, default=3, help="untimed runs first (3)")
     parser.add_argument("--threads", type=int, help="torch threads (default: torch's)")
-    parser.add_argument("--device", default="cpu", help="cpu (default), cuda …")
+    add_device_argument(parser)
     parser.add_argument("--out", default="runs/bench/pipeline.json", help="JSON record")
 
 
@@ -28,12 +30,15 @@ def run(args: argparse.Namespace) -> int:
 
     from semgrasp.commands.arguments import parse_size
     from semgrasp.datasets.grasp_dataset import ViewSettings
+    from semgrasp.distributed import pick_device
     from semgrasp.eval.grasp_eval import latency_stats
     from semgrasp.eval.speed import environment
     from semgrasp.models import build_model
     from semgrasp.models.segmenter import Segmenter
     from semgrasp.records import make_record, write_record
     from semgrasp.task_grasp_pipeline import STAGES, GraspNet, TaskGraspPipeline, load_segmenter
+
+    args.device = str(pick_device(args.device))  # auto: a GPU when there is one
 
     if args.threads:
         torch.set_num_threads(args.threads)

@@ -127,8 +127,9 @@ def collect_options(args: argparse.Namespace) -> tuple[dict[str, Any], dict[str,
     return read, write
 
 
-def print_summary(console: Any, summary: Any, *, limit: int = 20) -> None:
-    """The end-of-run summary: converted, skipped with reasons, warnings, what was written."""
+def print_summary(console: Any, summary: Any, *, examples: int = 3) -> None:
+    """The end-of-run summary: converted, skipped with reasons, warnings counted by kind with
+    the first `examples` of each (every one is in ``--summary``), what was written."""
     done = summary.converted + summary.resumed
     resumed = f" ({summary.resumed} from the interrupted run)" if summary.resumed else ""
     console.print(
@@ -138,18 +139,21 @@ def print_summary(console: Any, summary: Any, *, limit: int = 20) -> None:
     if summary.lost:
         console.print(
             f"[yellow]--to {summary.to_format} cannot hold[/]: {', '.join(summary.lost)} "
-            "(dropped where the source has them)"
+            "(the source has them; they were dropped)"
         )
     if summary.skipped:
         console.print(f"[red]skipped {len(summary.skipped)}[/]:")
         for skipped in summary.skipped:
             console.print(f"  {skipped.reason}", markup=False, highlight=False)
     if summary.warnings:
-        console.print(f"[yellow]{len(summary.warnings)} warning(s)[/]:")
-        for warning in summary.warnings[:limit]:
+        kinds = ", ".join(f"{n} {code}" for code, n in sorted(summary.warning_counts.items()))
+        console.print(f"[yellow]{len(summary.warnings)} warning(s)[/] ({kinds}):")
+        shown = _first_of_each_kind(summary.warnings, examples)
+        for warning in shown:
             console.print(f"  {warning}", markup=False, highlight=False)
-        if len(summary.warnings) > limit:
-            console.print(f"  … and {len(summary.warnings) - limit} more (see --summary)")
+        if len(summary.warnings) > len(shown):
+            more = len(summary.warnings) - len(shown)
+            console.print(f"  … and {more} more like them (--summary FILE lists every one)")
     if summary.stopped:
         console.print(
             "[red]stopped (--strict)[/]: fix the item above and rerun with --resume; the "
@@ -157,6 +161,31 @@ def print_summary(console: Any, summary: Any, *, limit: int = 20) -> None:
         )
     for path in summary.files:
         console.print(f"wrote {path}", highlight=False)
+
+
+def _first_of_each_kind(warnings: list[str], count: int) -> list[str]:
+    """The first `count` warnings of each reason (the text after the file and field)."""
+    seen: dict[str, int] = {}
+    shown = []
+    for warning in warnings:
+        reason = warning.rsplit(": ", 1)[-1]
+        kind = "".join("#" if c.isdigit() else c for c in reason)  # "3 point(s)" ~ "5 point(s)"
+        seen[kind] = seen.get(kind, 0) + 1
+        if seen[kind] <= count:
+            shown.append(warning)
+    return shown
+
+
+def _class_id_notice(console: Any, args: argparse.Namespace, summary: Any) -> None:
+    """LabelMe has no class ids: without ``--labels`` they are the labels found, sorted."""
+    if args.from_format == "labelme" and not args.labels and args.to_format in ("voc", "coco"):
+        names = ", ".join(f"{i} {name}" for i, name in enumerate(summary.class_names[1:], 1))
+        console.print(
+            f"[yellow]note[/]: no --labels file, so class ids follow the labels in alphabetical "
+            f"order ({names or 'none found'}); pass --labels FILE (__ignore__, _background_, "
+            "then one class a line) to fix the ids, as labelme's own converter requires",
+            highlight=False,
+        )
 
 
 def run(args: argparse.Namespace) -> int:
@@ -191,7 +220,9 @@ def run_conversion(args: argparse.Namespace, **engine_options: Any) -> int:
             progress=progress,
             **engine_options,
         )
-    print_summary(Console(soft_wrap=True), summary)
+    console = Console(soft_wrap=True)
+    print_summary(console, summary)
+    _class_id_notice(console, args, summary)
     if args.summary:
         write_record(args.summary, make_record("convert", **summary.to_json()))
     nothing = summary.total > 0 and summary.converted + summary.resumed == 0

@@ -7,6 +7,8 @@ from pathlib import Path
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
+    from semgrasp.commands.arguments import add_device_argument
+
     parser.add_argument("--checkpoint", required=True, help="a semgrasp train det checkpoint")
     parser.add_argument("--data", required=True, help="clutter folder (semgrasp synth)")
     parser.add_argument("--split", default="val", help="ImageSets/Segmentation/<split>.txt")
@@ -16,7 +18,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
         default=0.5,
         help="confidence for precision, recall, misdetections and omissions (default 0.5)",
     )
-    parser.add_argument("--device", default="cpu", help="cpu (default), cuda …")
+    add_device_argument(parser)
     parser.add_argument("--out", help="JSON record (default: beside the checkpoint's run)")
 
 
@@ -27,9 +29,12 @@ def run(args: argparse.Namespace) -> int:
     from semgrasp.checkpoint import record_dir
     from semgrasp.datasets.grasp_dataset import ClutterSource
     from semgrasp.detection_task import score_detector
+    from semgrasp.distributed import pick_device
     from semgrasp.errors import SemgraspError
     from semgrasp.models.detector import Detector
     from semgrasp.records import make_record, write_record
+
+    args.device = str(pick_device(args.device))  # auto: a GPU when there is one
 
     if not 0.0 <= args.score_threshold <= 1.0:
         raise SemgraspError("--score-threshold: between 0 and 1")

@@ -8,6 +8,8 @@ from pathlib import Path
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
+    from semgrasp.commands.arguments import add_device_argument
+
     parser.add_argument(
         "--checkpoint",
         required=True,
@@ -32,7 +34,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
         action="store_true",
         help="centre crops on the labels, as the reference code does (marked in the record)",
     )
-    parser.add_argument("--device", default="cpu", help="cpu (default), cuda …")
+    add_device_argument(parser)
     parser.add_argument("--out", help="JSON record (default: beside the first checkpoint)")
     parser.add_argument("--max-pixels", type=int, help="refuse images larger than this")
 
@@ -87,10 +89,13 @@ def run(args: argparse.Namespace) -> int:
 
     from semgrasp.checkpoint import load_checkpoint, record_dir
     from semgrasp.datasets.grasp_dataset import ClutterSource, CornellSource
+    from semgrasp.distributed import pick_device
     from semgrasp.errors import SemgraspError
     from semgrasp.eval.grasp_eval import evaluate_grasp_net
     from semgrasp.records import make_record, write_record
     from semgrasp.task_grasp_pipeline import GraspNet
+
+    args.device = str(pick_device(args.device))  # auto: a GPU when there is one
 
     checkpoints = [Path(c) for c in args.checkpoint]
     first = GraspNet.from_checkpoint(checkpoints[0], args.device)

@@ -7,13 +7,15 @@ from pathlib import Path
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
+    from semgrasp.commands.arguments import add_device_argument
+
     parser.add_argument("--checkpoint", required=True, help="a checkpoint written by train seg")
     parser.add_argument("--data", required=True, help="VOC segmentation folder")
     parser.add_argument("--split", default="val", help="ImageSets/Segmentation/<split>.txt")
     parser.add_argument(
         "--size", help="inference size: N or NxN pixels (default: the training size)"
     )
-    parser.add_argument("--device", default="auto", help="auto (default), cpu, cuda …")
+    add_device_argument(parser)
     parser.add_argument("--out", help="JSON record (default: <run>/eval-<split>.json)")
     parser.add_argument("--plot", help="confusion-matrix PNG (default: beside the record)")
     parser.add_argument("--max-pixels", type=int, help="refuse images larger than this")

@@ -7,6 +7,8 @@ from pathlib import Path
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
+    from semgrasp.commands.arguments import add_device_argument
+
     parser.add_argument("--data", required=True, help="clutter folder (semgrasp synth)")
     parser.add_argument("--split", default="val", help="ImageSets/Segmentation/<split>.txt")
     parser.add_argument(
@@ -62,7 +64,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
         metavar="PX",
         help="grow the predicted masks by PX pixels (default 0: as segmented)",
     )
-    parser.add_argument("--device", default="cpu", help="cpu (default), cuda …")
+    add_device_argument(parser)
     parser.add_argument("--out", help="JSON record (default: beside --grasp)")
     parser.add_argument("--table", help="Markdown table (default: beside the record)")
 
@@ -79,11 +81,14 @@ def run(args: argparse.Namespace) -> int:
     from semgrasp.checkpoint import record_dir
     from semgrasp.commands.arguments import zoo_default
     from semgrasp.datasets.grasp_dataset import ClutterSource
+    from semgrasp.distributed import pick_device
     from semgrasp.errors import SemgraspError
     from semgrasp.eval.task_grasp import evaluate_task_grasp
     from semgrasp.records import write_record
     from semgrasp.sim.grasp_methods import box_crop_method
     from semgrasp.task_grasp_pipeline import GraspNet, TaskGraspPipeline, load_segmenter
+
+    args.device = str(pick_device(args.device))  # auto: a GPU when there is one
 
     source = ClutterSource(args.data, args.split)
     options = ("grasp", "seg", "blank_grasp", "channel_grasp", "rem", "det")

@@ -7,13 +7,15 @@ from pathlib import Path
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
+    from semgrasp.commands.arguments import add_device_argument
+
     parser.add_argument("image", help="RGB image")
     parser.add_argument("--depth", required=True, help="depth TIFF (float32, metres)")
     parser.add_argument("--target", help="target class name (needs --seg unless --mask-mode none)")
     parser.add_argument("--grasp", required=True, help="train grasp checkpoint")
     parser.add_argument("--seg", help="train seg checkpoint (the segmenter)")
     parser.add_argument("--mask-mode", default="blank", choices=("none", "blank", "channel"))
-    parser.add_argument("--device", default="cpu", help="cpu (default), cuda …")
+    add_device_argument(parser)
     parser.add_argument("--out", help="grasp JSON (default: <image stem>.grasp.json)")
     parser.add_argument("--figure", help="four-panel PNG (default: beside the JSON)")
     parser.add_argument("--max-pixels", type=int, help="refuse images larger than this")
@@ -59,8 +61,11 @@ def write_figure(path: Path, rgb, result) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from semgrasp.atomic import atomic_write_json
+    from semgrasp.distributed import pick_device
     from semgrasp.image_io import read_depth, read_image
     from semgrasp.task_grasp_pipeline import TaskGraspPipeline
+
+    args.device = str(pick_device(args.device))  # auto: a GPU when there is one
 
     rgb = read_image(args.image, max_pixels=args.max_pixels)
     depth = read_depth(args.depth, max_pixels=args.max_pixels)

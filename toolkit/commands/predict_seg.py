@@ -8,6 +8,8 @@ from pathlib import Path
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
+    from semgrasp.commands.arguments import add_device_argument
+
     parser.add_argument("images", nargs="+", metavar="IMAGE", help="image files")
     parser.add_argument("--checkpoint", required=True, help="a checkpoint written by train seg")
     parser.add_argument(
@@ -17,7 +19,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--size", help="inference size: N or NxN pixels (default: the training size)"
     )
-    parser.add_argument("--device", default="auto", help="auto (default), cpu, cuda …")
+    add_device_argument(parser)
     parser.add_argument("--max-pixels", type=int, help="refuse images larger than this")
 
 

@@ -43,7 +43,11 @@ def configure(parser: argparse.ArgumentParser) -> None:
         help="metres added to the predicted width with --opening margin (default 0.02)",
     )
     parser.add_argument(
-        "--figure", type=int, default=6, metavar="N", help="trials drawn in the figure (default 6)"
+        "--figures",
+        type=int,
+        default=6,
+        metavar="N",
+        help="draw the first N trials in the figure (default 6; as sim viewpoint --figures)",
     )
     add_run_options(parser, trials=100, out="runs/sim/grasp.json")
 
@@ -96,7 +100,7 @@ def run(args: argparse.Namespace) -> int:
             workers=args.workers,
             shard=shard,
             method_options={k: v for k, v in options.items() if v},
-            figure_trials=args.figure,
+            figure_trials=args.figures,
             progress=progress,
             **calibration_options(args),
         )

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 
-PRESET_NAMES = ("dense", "discrete", "demo")
+PRESET_NAMES = ("dense", "stacked", "discrete", "demo")  # sim.synth.PRESETS, not imported here
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
@@ -14,8 +14,9 @@ def configure(parser: argparse.ArgumentParser) -> None:
         "--preset",
         choices=PRESET_NAMES,
         default="demo",
-        help="dense (touching, partly stacked), discrete (apart) or demo "
-        "(small, both layouts; the demo's and CI's data)",
+        help="dense (touching, partly stacked), stacked (on one another), discrete (apart) — "
+        "the layouts of sim grasp --preset — or demo (small, dense and discrete; the demo's "
+        "and CI's data)",
     )
     parser.add_argument(
         "--benchmark",
