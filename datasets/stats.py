@@ -1,9 +1,11 @@
-"""`semgrasp stats`: per-class image, instance and pixel counts and the image sizes.
+"""`semgrasp stats`: per-class image, instance, grasp and pixel counts and the image sizes.
 
 Pixels are counted on the label map (so occluded parts of instances are not counted twice);
 ``images`` is the number of images with at least one pixel or instance of the class;
-``instances`` counts instances. Void (255) pixels are reported on their own row. Unreadable
-items are listed, not counted (run ``semgrasp check`` for the reasons in full).
+``instances`` counts instances, ``grasps`` the grasp rectangles of the class's instances.
+Grasps tied to no instance (Cornell's, per image) and labelled negatives are counted on their
+own. Void (255) pixels are reported on their own row. Unreadable items are listed, not
+counted (run ``semgrasp check`` for the reasons in full).
 """
 
 from __future__ import annotations
@@ -22,7 +24,7 @@ from semgrasp.datasets.formats import reader_class
 from semgrasp.datasets.sample import IGNORE, IGNORE_INDEX
 from semgrasp.errors import DataError, printable
 
-COLUMNS = ("class_id", "class", "images", "instances", "pixels", "pixel_share")
+COLUMNS = ("class_id", "class", "images", "instances", "grasps", "pixels", "pixel_share")
 
 
 @dataclass
@@ -34,6 +36,9 @@ class DatasetStats:
     images_per_class: Counter = field(default_factory=Counter)
     instances_per_class: Counter = field(default_factory=Counter)
     pixels_per_class: Counter = field(default_factory=Counter)
+    grasps_per_class: Counter = field(default_factory=Counter)
+    image_grasps: int = 0  # grasps tied to no instance
+    negative_grasps: int = 0
     image_sizes: Counter = field(default_factory=Counter)  # (height, width) → images
     unreadable: list[str] = field(default_factory=list)
 
@@ -52,6 +57,7 @@ class DatasetStats:
                     "class": name,
                     "images": self.images_per_class[class_id],
                     "instances": self.instances_per_class[class_id],
+                    "grasps": self.grasps_per_class[class_id],
                     "pixels": self.pixels_per_class[class_id],
                     "pixel_share": round(self.pixels_per_class[class_id] / total, 6),
                 }
@@ -68,6 +74,8 @@ class DatasetStats:
                 {"height": h, "width": w, "images": n}
                 for (h, w), n in sorted(self.image_sizes.items())
             ],
+            "image_grasps": self.image_grasps,
+            "negative_grasps": self.negative_grasps,
             "unreadable": self.unreadable,
         }
 
@@ -85,7 +93,17 @@ def _count_one(item: str) -> dict[str, Any]:
     values, counts = np.unique(semantic, return_counts=True)
     pixels = {int(v): int(c) for v, c in zip(values, counts, strict=True)}
     instances = Counter(int(i.class_id) for i in sample.instances)
-    return {"size": sample.size, "pixels": pixels, "instances": dict(instances)}
+    grasps: Counter = Counter()
+    for instance in sample.instances:
+        grasps[int(instance.class_id)] += len(instance.grasps)
+    return {
+        "size": sample.size,
+        "pixels": pixels,
+        "instances": dict(instances),
+        "grasps": dict(grasps),
+        "image_grasps": len(sample.grasps),
+        "negative_grasps": len(sample.negative_grasps),
+    }
 
 
 def dataset_stats(
@@ -119,6 +137,9 @@ def dataset_stats(
             stats.images_per_class[class_id] += 1
         stats.pixels_per_class.update(result["pixels"])
         stats.instances_per_class.update(result["instances"])
+        stats.grasps_per_class.update(result["grasps"])
+        stats.image_grasps += result["image_grasps"]
+        stats.negative_grasps += result["negative_grasps"]
     return stats
 
 

@@ -44,7 +44,8 @@ def test_stats_writes_table_csv_and_chart(shared_fixtures, tmp_path, capsys):
     assert code == 0
     text = capsys.readouterr().out
     assert "person" in text and "500x375: 2" in text
-    assert (out / "stats.csv").read_text().startswith("class_id,class,images,instances,pixels")
+    header = "class_id,class,images,instances,grasps,pixels"
+    assert (out / "stats.csv").read_text().startswith(header)
     assert (out / "stats.png").stat().st_size > 1000
     assert json.loads((tmp_path / "s.json").read_text())["images"] == 3
 
@@ -70,3 +71,26 @@ def test_bench_convert_writes_a_record(shared_fixtures, tmp_path, capsys):
     assert data["kind"] == "bench.convert" and data["images"] == 16 and data["skipped"] == 0
     assert set(data["images_per_second"]) == {"workers_1", "workers_2", "baseline"}
     assert data["cost_vs_baseline"] > 0 and data["speedup"]["workers_2"] > 0
+
+
+def test_stats_counts_grasps_and_writes_files_only_under_out(tmp_path, capsys, monkeypatch):
+    from tests.datasets.conftest import LabelMeFolder
+
+    folder = LabelMeFolder(tmp_path / "labelme")
+    rectangle = [[10, 10], [30, 10], [30, 20], [10, 20]]
+    folder.add(
+        "a",
+        [
+            folder.shape("mug", [[5, 5], [40, 5], [40, 40], [5, 40]], group_id=1),
+            folder.shape("grasp", rectangle, group_id=1),
+            folder.shape("bad", rectangle),
+        ],
+    )
+    monkeypatch.chdir(tmp_path)
+    argv = ["stats", str(folder.root), "--read-option", "grasp_labels=grasp"]
+    assert main([*argv, "--read-option", "negative_grasp_labels=bad"]) == 0
+    text = capsys.readouterr().out
+    row = next(line for line in text.splitlines() if " mug " in line)
+    assert row.split("│")[5].strip() == "1"  # the mug's one grasp
+    assert "negative grasps: 1" in text
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["labelme"]  # no files without --out

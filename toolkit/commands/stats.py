@@ -19,7 +19,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--out",
         metavar="DIR",
-        help="where stats.csv and stats.png go (default: ./<dataset name>-stats)",
+        help="also write stats.csv and stats.png into this folder",
     )
     parser.add_argument("--json", metavar="PATH", help="also write the numbers as a JSON record")
 
@@ -43,7 +43,7 @@ def run(args: argparse.Namespace) -> int:
             workers=args.workers,
         )
     table = Table(title=f"{stats.dataset} ({stats.format}): {stats.images} images")
-    for column in ("id", "class", "images", "instances", "pixels", "share"):
+    for column in ("id", "class", "images", "instances", "grasps", "pixels", "share"):
         table.add_column(column, justify="left" if column == "class" else "right")
     for row in stats.rows():
         table.add_row(
@@ -51,18 +51,23 @@ def run(args: argparse.Namespace) -> int:
             row["class"],
             str(row["images"]),
             str(row["instances"]),
+            str(row["grasps"]),
             f"{row['pixels']:,}",
             f"{100 * row['pixel_share']:.2f} %",
         )
     console.print(table)
     sizes = ", ".join(f"{w}x{h}: {n}" for (h, w), n in sorted(stats.image_sizes.items()))
     console.print(f"image sizes (WxH: images): {sizes or 'none'}")
+    console.print(
+        f"grasps of no instance: {stats.image_grasps}; negative grasps: {stats.negative_grasps}"
+    )
     if stats.unreadable:
         console.print(f"[red]{len(stats.unreadable)} unreadable item(s)[/] (run semgrasp check)")
-    out = Path(args.out) if args.out else Path.cwd() / f"{Path(args.dataset).resolve().stem}-stats"
-    csv_path = write_csv(stats, out / "stats.csv")
-    png_path = write_bar_chart(stats, out / "stats.png")
-    console.print(f"wrote {csv_path} and {png_path}", highlight=False)
+    if args.out:
+        out = Path(args.out)
+        csv_path = write_csv(stats, out / "stats.csv")
+        png_path = write_bar_chart(stats, out / "stats.png")
+        console.print(f"wrote {csv_path} and {png_path}", highlight=False)
     if args.json:
         write_record(args.json, make_record("stats", **stats.to_json()))
     return 0
