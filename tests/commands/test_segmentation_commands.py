@@ -49,8 +49,13 @@ def test_train_eval_predict_export(voc, tmp_path, capsys):
     # Resuming a finished run trains nothing more and succeeds.
     assert main([*args, "--resume"]) == 0
 
+    capsys.readouterr()
     assert main(["eval", "seg", "--checkpoint", str(checkpoint), "--data", str(voc)]) == 0
+    printed = capsys.readouterr().out
     record = json.loads((runs / "r" / "eval-val.json").read_text())
+    for row in record["per_class"]:  # the per-class table, as in the record
+        shown = "-" if row["iou"] is None else f"{100 * row['iou']:.2f}"
+        assert any(row["name"] in line and shown in line for line in printed.splitlines())
     assert record["kind"] == "eval.seg" and record["split"] == "val" and record["images"] == 4
     assert 0.0 <= record["miou"] <= 1.0 and len(record["confusion"]) == 3
     assert record["pixels"] == 4 * 48 * 48  # scored at the label's own size

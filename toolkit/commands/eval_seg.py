@@ -71,6 +71,7 @@ def run(args: argparse.Namespace) -> int:
         **summary,
     )
     write_record(out, record)
+    _print_classes(summary["per_class"])
     print(
         f"{args.split}: {len(source)} images  MIoU {summary['miou']:.4f}  "
         f"MPA {summary['mpa']:.4f}  aAcc {summary['aacc']:.4f}"
@@ -81,3 +82,16 @@ def run(args: argparse.Namespace) -> int:
         )
     print(f"record: {out}\nplot: {plot}")
     return 0
+
+
+def _print_classes(per_class: list[dict]) -> None:
+    """The per-class IoU and accuracy (%), as mmsegmentation prints them; ``-`` for a class
+    absent from both truth and prediction (excluded, not 0)."""
+    from rich.console import Console
+    from rich.table import Table
+
+    table = Table("class", "IoU %", "Acc %")
+    for row in per_class:
+        cells = ["-" if row[key] is None else f"{100 * row[key]:.2f}" for key in ("iou", "acc")]
+        table.add_row(str(row["name"]), *cells)
+    Console(soft_wrap=True).print(table)
