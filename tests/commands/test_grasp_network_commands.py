@@ -27,7 +27,7 @@ def test_predict_grasp_writes_json_and_figure_and_bench_pipeline_runs(tmp_path):
     checkpoint = tmp_path / "run" / "checkpoints" / "last.pt"
     write_image(tmp_path / "scene.png", scenes[0].image)
     write_depth(tmp_path / "scene.tiff", scenes[0].depth)
-    out = tmp_path / "grasp.json"
+    predictions = tmp_path / "predictions"
     code = main(
         [
             "predict",
@@ -37,14 +37,14 @@ def test_predict_grasp_writes_json_and_figure_and_bench_pipeline_runs(tmp_path):
             str(tmp_path / "scene.tiff"),
             "--grasp",
             str(checkpoint),
-            "--mask-mode",
-            "none",
             "--out",
-            str(out),
+            str(predictions),
         ]
     )
-    assert code == 0
+    assert code == 0  # the mask mode (none) comes from the checkpoint
+    out = predictions / "scene.grasp.json"
     saved = json.loads(out.read_text())
+    assert saved["mask_mode"] == "none"
     assert saved["legacy_gt_crop"] is False and set(saved["times_s"]) >= {"grasp_net", "total"}
     assert (saved["grasp"] is None) == (saved["reason"] is not None)
     assert out.with_suffix(".png").stat().st_size > 0
