@@ -83,6 +83,12 @@ def test_train_eval_predict_export(voc, tmp_path, capsys):
         ]
     )
     assert missing == 1  # skipped with a reason, not a traceback
+    folder = tmp_path / "pred_folder"  # a folder of images stands for its images
+    argv = ["predict", "seg", str(voc / "JPEGImages"), "--checkpoint", str(checkpoint)]
+    assert main([*argv, "--out", str(folder)]) == 0
+    count = len(list((voc / "JPEGImages").glob("*.jpg")))
+    assert len(list(folder.glob("*_overlay.png"))) == count
+    assert f"{count} predicted, 0 skipped" in capsys.readouterr().out
 
     onnx = tmp_path / "model.onnx"
     assert (

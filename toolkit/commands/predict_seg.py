@@ -10,7 +10,9 @@ from pathlib import Path
 def configure(parser: argparse.ArgumentParser) -> None:
     from semgrasp.commands.arguments import add_device_argument
 
-    parser.add_argument("images", nargs="+", metavar="IMAGE", help="image files")
+    parser.add_argument(
+        "images", nargs="+", metavar="IMAGE", help="image files, or folders of .jpg / .png images"
+    )
     parser.add_argument("--checkpoint", required=True, help="a checkpoint written by train seg")
     parser.add_argument(
         "--onnx", help="run this exported model with onnxruntime (classes from --checkpoint)"
@@ -47,8 +49,8 @@ def run(args: argparse.Namespace) -> int:
         segmenter = Segmenter.from_model(model, size, pick_device(args.device))
     out = Path(args.out)
     failed = 0
-    for name in args.images:
-        path = Path(name)
+    paths = _image_paths(args.images)
+    for path in paths:
         try:
             image = read_image(path, max_pixels=args.max_pixels)
         except DataError as error:
@@ -60,7 +62,23 @@ def run(args: argparse.Namespace) -> int:
         write_image(out / f"{path.stem}_overlay.png", overlay(image, label))
         present = [checkpoint["classes"][i] for i in sorted(set(label.flatten().tolist()))]
         print(f"{path}: {', '.join(present)} → {out / (path.stem + '.png')}")
-    print(
-        f"{len(args.images) - failed} predicted, {failed} skipped; classes: {checkpoint['classes']}"
-    )
+    print(f"{len(paths) - failed} predicted, {failed} skipped; classes: {checkpoint['classes']}")
     return 1 if failed else 0
+
+
+def _image_paths(names: list[str]) -> list[Path]:
+    """The images named, a folder standing for its .jpg / .png files (sorted)."""
+    from semgrasp.commands.predict_grasp import IMAGE_SUFFIXES
+    from semgrasp.errors import SemgraspError
+
+    paths: list[Path] = []
+    for name in names:
+        path = Path(name)
+        if path.is_dir():
+            found = sorted(p for p in path.iterdir() if p.suffix.lower() in IMAGE_SUFFIXES)
+            if not found:
+                raise SemgraspError(f"{path}: no .jpg or .png images in it")
+            paths += found
+        else:
+            paths.append(path)
+    return paths
