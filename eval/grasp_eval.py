@@ -11,7 +11,7 @@ the image is already in memory, file reading is not timed).
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Any
 
 import numpy as np
@@ -30,9 +30,16 @@ def latency_stats(seconds: Sequence[float]) -> dict[str, float]:
 
 
 def evaluate_grasp_net(
-    net: Any, source: Sequence[Any], *, top_k: int = 1, warmup: int = 2
+    net: Any,
+    source: Sequence[Any],
+    *,
+    top_k: int = 1,
+    warmup: int = 2,
+    on_prediction: Callable[[str, np.ndarray, np.ndarray, np.ndarray], None] | None = None,
 ) -> dict[str, Any]:
-    """Accuracy, per-image results and latency of `net` on `source` (module docstring)."""
+    """Accuracy, per-image results and latency of `net` on `source` (module docstring);
+    `on_prediction(image id, RGB image, predicted grasps, ground-truth grasps)` sees every
+    item (``eval grasp --save-predictions``; grasps in image pixels)."""
     import torch
 
     from semgrasp.datasets.grasp_dataset import GraspDataset
@@ -57,6 +64,8 @@ def evaluate_grasp_net(
         network_s.append(forward_end - forward_start)  # the last repeat: warm
         total_s.append(end - start)
         metric.update(pred, scores, parts[1], image_id=f"{parts[0].stem}#{index}")
+        if on_prediction is not None:
+            on_prediction(f"{parts[0].stem}#{index}", parts[0].image, pred, parts[1])
     result = metric.compute()
     return {
         **result,

@@ -15,11 +15,12 @@ from __future__ import annotations
 
 import copy
 import os
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from importlib import resources
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import torch
 from torch import nn
 
@@ -93,9 +94,17 @@ def _merge_checked(base: dict[str, Any], update: Mapping[str, Any], source: str)
     return merged
 
 
-def score_segmenter(segmenter: Any, source: Any, classes: list[str], *, max_pixels=None):
+def score_segmenter(
+    segmenter: Any,
+    source: Any,
+    classes: list[str],
+    *,
+    max_pixels=None,
+    on_prediction: Callable[[int, np.ndarray, np.ndarray], None] | None = None,
+):
     """The `SegmentationMetric` of `segmenter` (a `Segmenter`) over every image of `source`
-    (a `VOCSource`), each scored at its label's own size."""
+    (a `VOCSource`), each scored at its label's own size; `on_prediction(index, image,
+    label map)` sees every prediction (``eval seg --save-predictions``)."""
     from semgrasp.datasets.segmentation_dataset import SegmentationDataset
     from semgrasp.eval.segmentation_metric import SegmentationMetric
 
@@ -104,7 +113,10 @@ def score_segmenter(segmenter: Any, source: Any, classes: list[str], *, max_pixe
     metric = SegmentationMetric(len(classes), class_names=classes)
     for index in range(len(dataset)):
         image, label = dataset.sample_arrays(index)
-        metric.update(segmenter(image), label)
+        predicted = segmenter(image)
+        metric.update(predicted, label)
+        if on_prediction is not None:
+            on_prediction(index, image, predicted)
     return metric
 
 

@@ -135,12 +135,16 @@ def test_train_eval_and_task_grasp_commands_on_a_clutter_folder(tmp_path, capsys
                 "3",
                 "--out",
                 str(out),
+                "--save-predictions",
+                str(tmp_path / "shown"),
             ]
         )
         == 0
     )
     record = json.loads(out.read_text())
     assert len(record["folds"]) == 3 and record["same_checkpoint_all_folds"] is True
+    for k, fold in enumerate(record["folds"]):  # one picture per scored item, per fold
+        assert len(list((tmp_path / "shown" / f"fold{k}").glob("*.png"))) == fold["n"]
     assert sum(fold["n"] for fold in record["folds"]) == 9
     assert record["legacy_gt_crop"] is False
     assert record["folds"][0]["latency"]["network"]["median_ms"] > 0

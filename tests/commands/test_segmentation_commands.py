@@ -50,8 +50,14 @@ def test_train_eval_predict_export(voc, tmp_path, capsys):
     assert main([*args, "--resume"]) == 0
 
     capsys.readouterr()
-    assert main(["eval", "seg", "--checkpoint", str(checkpoint), "--data", str(voc)]) == 0
+    shown = tmp_path / "shown"
+    argv = ["eval", "seg", "--checkpoint", str(checkpoint), "--data", str(voc)]
+    assert main([*argv, "--save-predictions", str(shown)]) == 0
     printed = capsys.readouterr().out
+    val = (voc / "ImageSets" / "Segmentation" / "val.txt").read_text().split()
+    assert sorted(p.name for p in shown.glob("*_overlay.png")) == sorted(
+        f"{stem}_overlay.png" for stem in val
+    )
     record = json.loads((runs / "r" / "eval-val.json").read_text())
     for row in record["per_class"]:  # the per-class table, as in the record
         shown = "-" if row["iou"] is None else f"{100 * row['iou']:.2f}"

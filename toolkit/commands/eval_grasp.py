@@ -36,6 +36,11 @@ def configure(parser: argparse.ArgumentParser) -> None:
     )
     add_device_argument(parser)
     parser.add_argument("--out", help="JSON record (default: beside the first checkpoint)")
+    parser.add_argument(
+        "--save-predictions",
+        metavar="DIR",
+        help="also draw every item here: ground truth | top prediction (fold<k>/ for folds)",
+    )
     parser.add_argument("--max-pixels", type=int, help="refuse images larger than this")
 
 
@@ -120,7 +125,11 @@ def run(args: argparse.Namespace) -> int:
             if fmt == "clutter"
             else CornellSource(args.data, val_stems, max_pixels=args.max_pixels)
         )
-        result = evaluate_grasp_net(net, source, top_k=args.top_k)
+        saver = None
+        if args.save_predictions:
+            folder = Path(args.save_predictions) / (f"fold{k}" if len(folds) > 1 else "")
+            saver = _prediction_saver(folder)
+        result = evaluate_grasp_net(net, source, top_k=args.top_k, on_prediction=saver)
         results.append(
             {
                 "fold": k,
@@ -186,3 +195,19 @@ def run(args: argparse.Namespace) -> int:
         f"{len(results)} fold(s)\nrecord: {out}"
     )
     return 0
+
+
+def _prediction_saver(folder: Path):
+    """`on_prediction` for `evaluate_grasp_net`: ``<stem>_<item>.png`` = the image with its
+    ground-truth grasps | with the top prediction (rectangles with thick jaw edges)."""
+    import numpy as np
+
+    from semgrasp.datasets.visualise import draw_grasps
+    from semgrasp.image_io import write_image
+
+    def save(image_id: str, image, predicted, truth) -> None:
+        stem, _, item = image_id.rpartition("#")
+        panel = np.concatenate([draw_grasps(image, truth), draw_grasps(image, predicted[:1])], 1)
+        write_image(folder / f"{stem}_{item}.png", panel)
+
+    return save

@@ -18,6 +18,12 @@ def configure(parser: argparse.ArgumentParser) -> None:
     add_device_argument(parser)
     parser.add_argument("--out", help="JSON record (default: <run>/eval-<split>.json)")
     parser.add_argument("--plot", help="confusion-matrix PNG (default: beside the record)")
+    parser.add_argument(
+        "--save-predictions",
+        metavar="DIR",
+        help="also write every prediction of the split here: <stem>.png (VOC palette) and "
+        "<stem>_overlay.png (like mmsegmentation's --show-dir)",
+    )
     parser.add_argument("--max-pixels", type=int, help="refuse images larger than this")
 
 
@@ -25,9 +31,11 @@ def run(args: argparse.Namespace) -> int:
     from semgrasp.checkpoint import model_from_checkpoint, record_dir
     from semgrasp.commands.arguments import parse_size
     from semgrasp.datasets.segmentation_dataset import VOCSource
+    from semgrasp.datasets.voc import overlay, write_palette_png
     from semgrasp.distributed import pick_device
     from semgrasp.errors import DataError
     from semgrasp.eval.segmentation_plot import plot_confusion
+    from semgrasp.image_io import write_image
     from semgrasp.models.segmenter import Segmenter
     from semgrasp.records import make_record, write_record
     from semgrasp.segmentation_task import score_segmenter
@@ -52,7 +60,18 @@ def run(args: argparse.Namespace) -> int:
         )
     size = int(chosen or checkpoint.get("input_size") or 512)
     segmenter = Segmenter.from_model(model, size, pick_device(args.device))
-    metric = score_segmenter(segmenter, source, classes, max_pixels=args.max_pixels)
+    saver = None
+    if args.save_predictions:
+        folder = Path(args.save_predictions)
+
+        def saver(index: int, image, predicted) -> None:
+            stem = source.items[index]
+            write_palette_png(folder / f"{stem}.png", predicted)
+            write_image(folder / f"{stem}_overlay.png", overlay(image, predicted))
+
+    metric = score_segmenter(
+        segmenter, source, classes, max_pixels=args.max_pixels, on_prediction=saver
+    )
     summary = metric.summary()
     out = Path(args.out) if args.out else record_dir(checkpoint_path) / f"eval-{args.split}.json"
     plot = Path(args.plot) if args.plot else out.with_suffix(".png")
