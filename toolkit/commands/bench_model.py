@@ -56,12 +56,19 @@ def execute(kind: str, specs: list, args: argparse.Namespace) -> dict[str, Any]:
     from pathlib import Path
 
     from semgrasp.commands.arguments import parse_size
+    from semgrasp.distributed import pick_device
+    from semgrasp.errors import SemgraspError
     from semgrasp.eval.speed import benchmark
+    from semgrasp.models.registry import list_models
     from semgrasp.records import make_record, write_record
 
+    args.device = str(pick_device(args.device))  # auto: a GPU when there is one
+    unknown = [spec.name for spec in specs if spec.name not in list_models()]
+    if unknown:
+        raise SemgraspError(
+            f"unknown model {unknown[0]!r} (registered: {', '.join(list_models())})"
+        )
     if args.device != "cpu" and any(spec.runtime == "onnx" for spec in specs):
-        from semgrasp.errors import SemgraspError
-
         raise SemgraspError("the ONNX runtime path runs on the CPU; use --device cpu")
     fields = benchmark(
         specs,
@@ -101,10 +108,7 @@ def execute(kind: str, specs: list, args: argparse.Namespace) -> dict[str, Any]:
 
 
 def run(args: argparse.Namespace) -> int:
-    from semgrasp.distributed import pick_device
     from semgrasp.eval.speed import ModelSpec
-
-    args.device = str(pick_device(args.device))  # auto: a GPU when there is one
 
     options = parse_options(args.option)
     runtimes = ["onnx", "eager"] if args.runtime == "both" else [args.runtime]
