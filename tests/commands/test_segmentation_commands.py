@@ -63,7 +63,17 @@ def test_train_eval_predict_export(voc, tmp_path, capsys):
         shown = "-" if row["iou"] is None else f"{100 * row['iou']:.2f}"
         assert any(row["name"] in line and shown in line for line in printed.splitlines())
     assert record["kind"] == "eval.seg" and record["split"] == "val" and record["images"] == 4
-    assert 0.0 <= record["miou"] <= 1.0 and len(record["confusion"]) == 3
+    assert len(record["confusion"]) == 3
+    # the record's MIoU / MPA are the paper's equations 16 and 17 over its own confusion
+    # matrix (classes absent from truth and prediction excluded), not just any number in [0, 1]
+    confusion = np.asarray(record["confusion"], dtype=float)
+    present = (confusion.sum(0) + confusion.sum(1)) > 0
+    diagonal = np.diag(confusion)[present]
+    union = (confusion.sum(0) + confusion.sum(1))[present] - diagonal
+    assert record["miou"] == pytest.approx((diagonal / union).mean())
+    truth = confusion.sum(1)[present]
+    scored = truth > 0  # a class only predicted has no accuracy (NaN, left out of the mean)
+    assert record["mpa"] == pytest.approx((diagonal[scored] / truth[scored]).mean())
     assert record["pixels"] == 4 * 48 * 48  # scored at the label's own size
     assert (runs / "r" / "eval-val.png").stat().st_size > 0
 

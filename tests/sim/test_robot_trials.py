@@ -118,10 +118,10 @@ def test_a_grasp_trial_is_deterministic_for_a_seed(renderer):
         for _ in range(2)
     ]
     assert _without_times(results[0]) == _without_times(results[1])
-    assert results[0]["outcome"] in ("success", "no_target", *FAILURES)
-    assert results[0]["objects"] >= 1 and results[0]["success"] == (
-        results[0]["outcome"] == "success"
-    )
+    # The oracle lifts its target in this seeded scene: a broken grasp geometry, plan or
+    # gripper cannot pass (a check for "any outcome" could).
+    assert results[0]["outcome"] == "success" and results[0]["success"] is True
+    assert results[0]["objects"] >= 1
 
 
 def test_a_viewpoint_trial_is_deterministic_and_consistent(renderer):
@@ -137,8 +137,12 @@ def test_a_viewpoint_trial_is_deterministic_and_consistent(renderer):
     assert _without_times(first) == _without_times(results[1])
     assert figure.shape == (SIZE[1], 3 * SIZE[0], 3)
     assert first["steps"] == len(first["phases"]) - 1 >= 1
-    if first["success"]:
-        assert first["final_phase"] == "final" and first["objects_not_fully_in_view"] == 0
+    # Trial 2 of seed 0 starts with objects on the border; with the ground truth the strategy
+    # brings them all into view and centres them in 7 moves. Reading the border vector the
+    # wrong way, or centring the wrong way, never reaches "final".
+    assert first["phases"][0] == "border"
+    assert first["success"] is True and first["final_phase"] == "final"
+    assert first["objects_not_fully_in_view"] == 0 and first["steps"] <= 12
 
 
 class _RaisedSurface:
