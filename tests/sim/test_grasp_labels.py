@@ -103,6 +103,10 @@ def test_hidden_object_gets_no_grasps(renderer):
     hidden = _box((0.02, 0.02, 0.01))
     roof = _box((0.06, 0.06, 0.005))
     poses = np.stack([_at(0, 0, 0.01), _at(0, 0, 0.05)])
-    view = _render(renderer, [hidden, roof], poses, top_down((0, 0), 0.5, 0.0))
+    camera = top_down((0, 0), 0.5, 0.0)
+    # positive control: the same box in the open does get grasps (so "none" below is the roof)
+    (open_box,) = view_grasps([hidden], poses[:1], _render(renderer, [hidden], poses[:1], camera))
+    assert len(open_box) > 0
+    view = _render(renderer, [hidden, roof], poses, camera)
     labels = view_grasps([hidden, roof], poses, view)
     assert len(labels[0]) == 0
