@@ -212,7 +212,9 @@ def test_train_and_eval_grasp_on_real_cornell_files(shared_fixtures, tmp_path):
     record = json.loads(out.read_text())
     assert [fold["n"] for fold in record["folds"]] == [1, 1]  # each fold scores its held-out view
     assert record["same_checkpoint_all_folds"] is False and record["legacy_gt_crop"] is False
-    assert all(0.0 <= fold["accuracy"] <= 1.0 for fold in record["folds"])
+    for fold in record["folds"]:  # the accuracy is the count it reports, not any number
+        assert fold["accuracy"] == fold["correct"] / fold["n"]
+        assert sum(map(bool, fold["per_image"].values())) == fold["correct"]
 
 
 def test_another_model_than_the_recipes_drops_the_recipes_builder_options(tmp_path):
