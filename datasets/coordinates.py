@@ -100,13 +100,19 @@ def check_points(points: np.ndarray, *, size: tuple[int, int], file: Any, field:
     points = np.asarray(points, dtype=np.float64)
     if points.size == 0:
         return points
-    if not np.isfinite(points).all():
+    flat = points.reshape(-1, 2)
+    low, high = flat.min(axis=0), flat.max(axis=0)  # NaN propagates into both
+    height, width = size
+    margin = _limit(size)
+    if not (np.isfinite(low).all() and np.isfinite(high).all()):
         raise DataError(file, field, "holds NaN or infinite coordinates")
-    absurd = absurd_points(points, size)
-    if absurd.any():
-        height, width = size
-        margin = _limit(size)
-        bad = points.reshape(-1, 2)[int(np.flatnonzero(absurd.reshape(-1))[0])]
+    if (
+        low[0] < -margin
+        or low[1] < -margin
+        or high[0] > width + margin
+        or high[1] > height + margin
+    ):
+        bad = flat[int(np.flatnonzero(absurd_points(flat, size))[0])]
         raise DataError(
             file,
             field,

@@ -53,12 +53,28 @@ def note_written(path: str | os.PathLike[str]) -> None:
     if not inside:
         return
     root = max(inside, key=len)
-    line = os.fsencode(os.path.relpath(real, root).replace(os.sep, "/")) + b"\n"
-    fd = os.open(os.path.join(root, LEDGER), os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o644)
-    try:
-        os.write(fd, line)  # one append: lines from several processes never interleave
-    finally:
-        os.close(fd)
+    line = os.fsencode(real[len(root) + 1 :].replace(os.sep, "/")) + b"\n"
+    os.write(_ledger_fd(root), line)  # one append: lines of several processes never interleave
+
+
+# root → (process id, inode, descriptor) of its open ledger: one open per process and ledger,
+# reopened when the ledger was replaced (sealed, cleared) or in a forked child.
+_OPEN: dict[str, tuple[int, int, int]] = {}
+
+
+def _ledger_fd(root: str) -> int:
+    path = os.path.join(root, LEDGER)
+    known = _OPEN.get(root)
+    if known is not None and known[0] == os.getpid():
+        try:
+            if os.stat(path).st_ino == known[1]:
+                return known[2]
+        except FileNotFoundError:
+            pass
+        os.close(known[2])
+    fd = os.open(path, os.O_WRONLY | os.O_APPEND | os.O_CREAT | os.O_CLOEXEC, 0o644)
+    _OPEN[root] = (os.getpid(), os.fstat(fd).st_ino, fd)
+    return fd
 
 
 def _ledger(folder: Path) -> set[str] | None:
@@ -213,7 +229,7 @@ def output_folder(
         try:
             yield path
         except BaseException:
-            _restore(previous)
+            _restore(previous, real)
             # A failed command leaves nothing behind where it wrote nothing.
             if new_ledger and _ledger(path) == set():
                 with contextlib.suppress(OSError):
@@ -221,12 +237,16 @@ def output_folder(
                     if created:
                         path.rmdir()
             raise
-        _restore(previous)
+        _restore(previous, real)
         if not among_others:
             _seal(path)
 
 
-def _restore(previous: str | None) -> None:
+def _restore(previous: str | None, root: str) -> None:
+    """End `root`'s claim: the active folders as they were before it, its ledger closed."""
+    known = _OPEN.pop(root, None)
+    if known is not None and known[0] == os.getpid():
+        os.close(known[2])
     if previous is None:
         os.environ.pop(_ACTIVE, None)
     else:

@@ -15,6 +15,7 @@ The one mechanism, for reading and for writing:
 
 from __future__ import annotations
 
+import functools
 import os
 import re
 from pathlib import Path, PurePosixPath
@@ -65,6 +66,19 @@ def resolve_data_path(
     return _confine(candidate, confine, allow_escape, file, field, shown=reference)
 
 
+@functools.lru_cache(maxsize=4096)
+def _real_folder(folder: str) -> str:
+    return os.path.realpath(folder)
+
+
+def _realpath(path: Path) -> Path:
+    """`os.path.realpath`, with the folders' real paths cached: a dataset's folders do not
+    move during a run, and resolving every component of every file is a system call each."""
+    folder, name = os.path.split(os.path.abspath(path))
+    joined = os.path.join(_real_folder(folder), name)
+    return Path(os.path.realpath(joined) if os.path.islink(joined) else joined)
+
+
 def _confine(
     candidate: Path,
     root: str | os.PathLike[str],
@@ -74,10 +88,10 @@ def _confine(
     *,
     shown: str,
 ) -> Path:
-    resolved = Path(os.path.realpath(candidate))
+    resolved = _realpath(candidate)
     if allow_escape:
         return resolved
-    confine = Path(os.path.realpath(root))
+    confine = Path(_real_folder(os.path.abspath(root)))
     if resolved != confine and confine not in resolved.parents:
         raise DataError(
             file,
