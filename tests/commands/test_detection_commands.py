@@ -39,6 +39,12 @@ def test_train_det_eval_det_and_the_detector_rows_of_eval_task_grasp(tmp_path, m
     assert metrics["images"] == 3 and metrics["objects"] == 6
     assert 0.0 <= metrics["map"] <= metrics["map50"] <= 1.0
     assert metrics["tp"] + metrics["omissions"] == metrics["objects"]
+    # the rates are the counts the record holds (YOLO–GG's Table 1), not any number in [0, 1]
+    assert metrics["misdetections"] == metrics["wrong_class"] + metrics["false_box"]
+    assert metrics["recall"] == pytest.approx(metrics["tp"] / metrics["objects"])
+    shown = metrics["tp"] + metrics["misdetections"]
+    if shown:
+        assert metrics["precision"] == pytest.approx(metrics["tp"] / shown)
     assert record["detection_time"]["median_ms"] > 0
 
     config = grasp_config(
