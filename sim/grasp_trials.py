@@ -55,7 +55,15 @@ from semgrasp.sim.robot import Observation, home_pose, tool_pose
 OPENINGS = ("predicted", "margin", "full")
 FAILURES = ("no_grasp", "unreachable", "wrong_object", "collision", "slipped", "missed")
 # the scene layouts of `clutter_scene.LAYOUTS`; discrete objects kept within the camera's view
-PRESETS = {"dense": {}, "stacked": {}, "discrete": {"area_half_size": 0.14}}
+LAYOUT_OPTIONS = {"dense": {}, "stacked": {}, "discrete": {"area_half_size": 0.14}}
+# the presets of `semgrasp synth` too: a layout, or ``demo`` (even trials dense, odd discrete)
+PRESETS = (*LAYOUT_OPTIONS, "demo")
+
+
+def trial_layout(preset: str, index: int) -> tuple[str, dict[str, float]]:
+    """(layout, its options) of trial `index` under `preset`."""
+    layout = ("dense", "discrete")[index % 2] if preset == "demo" else preset
+    return layout, LAYOUT_OPTIONS[layout]
 
 
 @dataclass(frozen=True)
@@ -226,11 +234,9 @@ def grasp_trial(
 
     start = time.perf_counter()
     rng = np.random.default_rng([seed, index])
+    layout, options = trial_layout(settings.preset, index)
     objects, poses = settled_scene(
-        scene_objects(catalogue, settings.objects, rng),
-        settings.preset,
-        rng,
-        **PRESETS[settings.preset],
+        scene_objects(catalogue, settings.objects, rng), layout, rng, **options
     )
     jitter = rng.uniform(-settings.camera_jitter, settings.camera_jitter, 2)
     home = home_pose(jitter, settings.camera_height, robot.hand_eye, rng.uniform(-math.pi, math.pi))

@@ -72,10 +72,12 @@ def test_every_command_defaults_device_to_auto():
 
 
 def test_scene_presets_are_named_alike():
-    """Every layout `sim grasp --preset` offers is a `synth --preset` too."""
+    """`synth --preset` and `sim grasp --preset` offer the same names."""
+    from semgrasp.commands.sim_grasp import PRESETS as GRASP_NAMES
     from semgrasp.commands.synth import PRESET_NAMES
     from semgrasp.sim.grasp_trials import PRESETS as TRIAL_PRESETS
+    from semgrasp.sim.grasp_trials import trial_layout
     from semgrasp.sim.synth import PRESETS
 
-    assert set(PRESET_NAMES) == set(PRESETS)
-    assert set(TRIAL_PRESETS) <= set(PRESETS)
+    assert set(PRESET_NAMES) == set(PRESETS) == set(TRIAL_PRESETS) == set(GRASP_NAMES)
+    assert [trial_layout("demo", i)[0] for i in range(3)] == ["dense", "discrete", "dense"]

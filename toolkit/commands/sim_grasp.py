@@ -6,7 +6,7 @@ import argparse
 
 from semgrasp.commands.sim_options import add_run_options
 
-PRESETS = ("dense", "stacked", "discrete")
+PRESETS = ("dense", "stacked", "discrete", "demo")  # sim.grasp_trials.PRESETS, not imported here
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
@@ -16,7 +16,13 @@ def configure(parser: argparse.ArgumentParser) -> None:
         help="the grasping method: oracle (ground truth), mask-grcnn, grcnn, box-grcnn "
         "(when their models are available; `--method list` prints what is registered)",
     )
-    parser.add_argument("--preset", choices=PRESETS, default="dense", help="scene layout")
+    parser.add_argument(
+        "--preset",
+        choices=PRESETS,
+        default="dense",
+        help="scene layout, as synth --preset: dense, stacked, discrete, or demo (even trials "
+        "dense, odd discrete)",
+    )
     parser.add_argument("--objects", type=int, default=10, help="objects per scene (default 10)")
     parser.add_argument("--segmenter", default=None, help="segmentation checkpoint (methods)")
     parser.add_argument("--grasp-net", default=None, help="grasp network checkpoint (methods)")
