@@ -62,3 +62,34 @@ def test_a_docs_example_parses(doc, line):
             parser.parse_args(argv[len(name.split()) :])
     except (argparse.ArgumentError, SystemExit) as error:
         pytest.fail(f"{doc}: `semgrasp {line}` does not parse: {error} {errors.getvalue()}")
+
+
+# Sections of commands.md whose chain runs in a minute or two on a CPU, verbatim. The others
+# need trained models (minutes of training each) and are parsed above; the demo runs them.
+RUNNABLE = ("Installation and data", "The model zoo (zoo.md)")
+
+
+def section_commands(title: str) -> list[str]:
+    """The command lines (after ``semgrasp``) of the first code block under ``## title`` in
+    docs/commands.md, comments dropped."""
+    text = (REPO / "docs" / "commands.md").read_text(encoding="utf-8")
+    section = text.split(f"## {title}\n", 1)[1]
+    block = _BLOCK.search(section).group(1).replace("\\\n", " ")
+    lines = [re.split(r"\s+#\s", line)[0].strip() for line in block.splitlines()]
+    return [line.removeprefix("semgrasp ") for line in lines if line.startswith("semgrasp ")]
+
+
+@pytest.mark.slow
+@pytest.mark.sim
+def test_the_first_worked_examples_run_verbatim(tmp_path, monkeypatch, capsys):
+    from semgrasp.cli import main
+
+    monkeypatch.chdir(tmp_path)
+    ran = 0
+    for title in RUNNABLE:
+        for line in section_commands(title):
+            code = main(shlex.split(line))
+            capsys.readouterr()
+            assert code == 0, f"commands.md, {title}: `semgrasp {line}` exited {code}"
+            ran += 1
+    assert ran >= 14
