@@ -18,10 +18,9 @@ from pathlib import Path
 from typing import Any
 
 from semgrasp.datasets.convert import iter_samples, reader_state
-from semgrasp.datasets.formats import reader_class
+from semgrasp.datasets.formats import output_stem, reader_class
 from semgrasp.datasets.sample import DataWarning
-from semgrasp.errors import DataError, SemgraspError, printable
-from semgrasp.paths import check_name
+from semgrasp.errors import DataError, SemgraspError
 
 ERROR = "error"
 WARNING = "warning"
@@ -147,9 +146,7 @@ def check_dataset(
     readable = []
     for item in items:
         try:
-            if printable(item) != item:
-                raise DataError(printable(item), None, "the path is not valid UTF-8; rename it")
-            stem = check_name(reader.stem(item), file=item, field="stem")
+            stem = output_stem(reader, item)
         except DataError as error:
             report.findings.append(Finding(ERROR, error.file, error.field, error.reason, "name"))
             continue

@@ -43,12 +43,12 @@ from semgrasp.datasets.formats import (
     Writer,
     get_format,
     lost_information,
+    output_stem,
     reader_class,
     writer_class,
 )
 from semgrasp.errors import DataError, SemgraspError, printable
-from semgrasp.ownership import LEDGER, output_folder
-from semgrasp.paths import check_name
+from semgrasp.ownership import occupied, output_folder
 
 JOURNAL = ".semgrasp-convert"
 Progress = Callable[[int, int], None]
@@ -290,7 +290,7 @@ def _prepare_dest(dest: Path, job: dict[str, Any], *, resume: bool, held: set[st
     ({stem: (item, part)}) and adds the contents their samples held to `held`."""
     journal = dest / JOURNAL
     done: dict[str, tuple[str, dict[str, Any]]] = {}
-    if resume and any(path.name != LEDGER for path in dest.iterdir()):
+    if resume and occupied(dest):
         job_file = journal / "job.json"
         if not job_file.is_file():
             raise SemgraspError(
@@ -381,9 +381,7 @@ def convert(
     first_item: dict[str, str] = {}
     for item in items:
         try:
-            if printable(item) != item:  # a file or folder name that is not UTF-8
-                raise DataError(printable(item), None, "the path is not valid UTF-8; rename it")
-            stem = check_name(reader.stem(item), file=item, field="stem")
+            stem = output_stem(reader, item)
         except DataError as error:
             summary.skipped.append(Skipped(printable(item), f"{error}; not converted"))
             continue

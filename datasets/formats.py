@@ -285,6 +285,17 @@ class Writer:
         return []
 
 
+def output_stem(reader: Reader, item: str) -> str:
+    """`reader.stem(item)` checked as an output file name (`semgrasp.paths.check_name`);
+    `DataError` too for an item whose path is not valid UTF-8 (it could not be recorded)."""
+    from semgrasp.errors import printable
+    from semgrasp.paths import check_name
+
+    if printable(item) != item:
+        raise DataError(printable(item), None, "the path is not valid UTF-8; rename it")
+    return check_name(reader.stem(item), file=item, field="stem")
+
+
 def read_labels_file(path: str | Path) -> list[str]:
     """Class names from a labels file: one a line, ``__ignore__`` dropped, ``_background_`` first.
 

@@ -77,6 +77,14 @@ def build_method(name: str, options: dict[str, Any] | None = None) -> Method:
     if name not in METHODS:
         raise SemgraspError(f"unknown method {name!r} (known: {', '.join(sorted(METHODS))})")
     spec, options = METHODS[name], dict(options or {})
+    models = {need for other in METHODS.values() for need in other.needs}
+    unused = [key for key in options if options[key] and key in models - set(spec.needs)]
+    if unused:  # a model the method does not use is a mistake, not something to ignore
+        needs = ", ".join(option_flag(n) for n in spec.needs) or "no model"
+        raise SemgraspError(
+            f"--method {name} does not use {', '.join(option_flag(n) for n in unused)} "
+            f"(it takes {needs})"
+        )
     options.update(zoo_options(spec, options))
     missing = [need for need in spec.needs if not options.get(need)]
     if missing:

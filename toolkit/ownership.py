@@ -161,7 +161,8 @@ def clear_owned(folder: str | os.PathLike[str]) -> int:
     return len(ours)
 
 
-def _occupied(folder: Path) -> bool:
+def occupied(folder: Path) -> bool:
+    """Whether `folder` holds anything besides its ledger."""
     return folder.is_dir() and any(entry.name != LEDGER for entry in os.scandir(folder))
 
 
@@ -210,7 +211,7 @@ def output_folder(
         raise SemgraspError("--overwrite and --resume exclude each other")
     with folder_lock(path):
         created = not path.exists()
-        if _occupied(path) and not (resume or among_others):
+        if occupied(path) and not (resume or among_others):
             if not overwrite:
                 raise SemgraspError(
                     f"{what} {path} is not empty; pass --overwrite to replace what semgrasp "

@@ -9,8 +9,7 @@ import pytest
 from PIL import Image
 
 from semgrasp.cli import main
-from semgrasp.datasets.shapes import SHAPE_CLASSES, make_shapes
-from semgrasp.datasets.voc import VOCWriter
+from tests.commands.conftest import write_shapes_voc
 
 TINY = [
     "model.options={width_mult: 0.5, decoder_channels: 32, low_project_channels: 16}",
@@ -21,11 +20,7 @@ TINY = [
 
 @pytest.fixture(scope="module")
 def voc(tmp_path_factory):
-    folder = tmp_path_factory.mktemp("voc")
-    writer = VOCWriter(folder, SHAPE_CLASSES, val_fraction=0.25)
-    writer.prepare()
-    writer.finish([(s.stem, writer.write(s)) for s in make_shapes(16, 48, seed=4)])
-    return folder
+    return write_shapes_voc(tmp_path_factory.mktemp("voc"), 16)
 
 
 @pytest.mark.slow

@@ -13,10 +13,9 @@ sys.path.insert(0, str(Path(__file__).parents[1] / "models"))
 from grasp_scenes import write_clutter_folder  # noqa: E402
 
 from semgrasp.checkpoint import load_checkpoint, save_checkpoint  # noqa: E402
-from semgrasp.cli import main  # noqa: E402
-from semgrasp.datasets.shapes import SHAPE_CLASSES, make_shapes  # noqa: E402
-from semgrasp.datasets.voc import VOCWriter  # noqa: E402
+from semgrasp.cli import main
 from semgrasp.models import build_model  # noqa: E402
+from tests.commands.conftest import write_shapes_voc  # noqa: E402
 
 SEG_OPTIONS = {"width_mult": 0.5, "decoder_channels": 16, "low_project_channels": 8}
 TINY_SEG = [
@@ -42,11 +41,7 @@ def grasp_checkpoint(tmp_path):
 
 @pytest.fixture(scope="module")
 def voc(tmp_path_factory):
-    folder = tmp_path_factory.mktemp("voc")
-    writer = VOCWriter(folder, SHAPE_CLASSES, val_fraction=0.25)
-    writer.prepare()
-    writer.finish([(s.stem, writer.write(s)) for s in make_shapes(8, 48, seed=4)])
-    return folder
+    return write_shapes_voc(tmp_path_factory.mktemp("voc"), 8)
 
 
 @pytest.fixture(scope="module")

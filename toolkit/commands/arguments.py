@@ -32,6 +32,17 @@ def parse_size(
     return height, width
 
 
+IMAGE_SUFFIXES = (".jpg", ".jpeg", ".png")
+
+
+def folder_images(folder: Path) -> list[Path]:
+    """The .jpg / .png images of `folder`, sorted; `SemgraspError` when it holds none."""
+    images = sorted(p for p in folder.iterdir() if p.suffix.lower() in IMAGE_SUFFIXES)
+    if not images:
+        raise SemgraspError(f"{folder}: no .jpg or .png images in it")
+    return images
+
+
 def add_device_argument(parser: argparse.ArgumentParser) -> None:
     """``--device``, the same on every command: ``auto`` (the GPU when there is one, else the
     CPU), ``cpu``, ``cuda``, ``cuda:1`` …; resolve it with `semgrasp.distributed.pick_device`."""

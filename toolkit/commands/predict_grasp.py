@@ -5,8 +5,6 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-IMAGE_SUFFIXES = (".jpg", ".jpeg", ".png")
-
 
 def configure(parser: argparse.ArgumentParser) -> None:
     from semgrasp.commands.arguments import add_device_argument
@@ -37,6 +35,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 def _pairs(image: Path, depth: Path) -> list[tuple[Path, Path]]:
     """(image, depth) files: one pair, or every image of a folder with ``<stem>.tiff``."""
+    from semgrasp.commands.arguments import folder_images
     from semgrasp.errors import SemgraspError
 
     if not image.exists():
@@ -45,10 +44,7 @@ def _pairs(image: Path, depth: Path) -> list[tuple[Path, Path]]:
         return [(image, depth)]
     if not depth.is_dir():
         raise SemgraspError(f"--depth {depth}: for a folder of images, give the depth folder")
-    images = sorted(p for p in image.iterdir() if p.suffix.lower() in IMAGE_SUFFIXES)
-    if not images:
-        raise SemgraspError(f"{image}: no .jpg or .png images in it")
-    return [(path, depth / f"{path.stem}.tiff") for path in images]
+    return [(path, depth / f"{path.stem}.tiff") for path in folder_images(image)]
 
 
 def read_depth_map(path: Path, max_pixels: int | None):

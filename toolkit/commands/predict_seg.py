@@ -68,17 +68,10 @@ def run(args: argparse.Namespace) -> int:
 
 def _image_paths(names: list[str]) -> list[Path]:
     """The images named, a folder standing for its .jpg / .png files (sorted)."""
-    from semgrasp.commands.predict_grasp import IMAGE_SUFFIXES
-    from semgrasp.errors import SemgraspError
+    from semgrasp.commands.arguments import folder_images
 
     paths: list[Path] = []
     for name in names:
         path = Path(name)
-        if path.is_dir():
-            found = sorted(p for p in path.iterdir() if p.suffix.lower() in IMAGE_SUFFIXES)
-            if not found:
-                raise SemgraspError(f"{path}: no .jpg or .png images in it")
-            paths += found
-        else:
-            paths.append(path)
+        paths += folder_images(path) if path.is_dir() else [path]
     return paths

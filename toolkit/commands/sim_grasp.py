@@ -97,7 +97,6 @@ def run(args: argparse.Namespace) -> int:
         "detector": args.detector,
         "mask_dilation": args.mask_dilation,
     }
-    _check_models_apply(args.method, options)
     with progress_bar(f"sim grasp {args.method}", quiet=args.quiet) as progress:
         record, figure = run_grasp_trials(
             args.method,
@@ -126,21 +125,3 @@ def run(args: argparse.Namespace) -> int:
         highlight=False,
     )
     return 0
-
-
-def _check_models_apply(method: str, options: dict) -> None:
-    """A model flag the method does not use is a mistake, not something to ignore."""
-    from semgrasp.errors import SemgraspError
-    from semgrasp.sim.grasp_methods import METHODS, option_flag
-
-    spec = METHODS.get(method)
-    if spec is None:
-        return  # build_method lists the known methods
-    models = ("segmenter", "grasp_net", "detector")
-    unused = [name for name in models if options.get(name) and name not in spec.needs]
-    if unused:
-        needs = ", ".join(option_flag(n) for n in spec.needs) or "no model"
-        raise SemgraspError(
-            f"--method {method} does not use {', '.join(option_flag(n) for n in unused)} "
-            f"(it takes {needs})"
-        )
