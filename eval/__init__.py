@@ -3,12 +3,14 @@
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:  # for type checkers and editors; at run time see __getattr__
+    from semgrasp.eval.record_frame import load_records as load_records
     from semgrasp.eval.rectangle_metric import RectangleMetric as RectangleMetric
     from semgrasp.eval.segmentation_metric import SegmentationMetric as SegmentationMetric
 
 # Exported lazily (PEP 562), so importing semgrasp.eval needs no numpy: the package imports
 # without site-packages (tests/test_packaging.py) and `semgrasp --help` stays light.
 _EXPORTS = {
+    "load_records": "semgrasp.eval.record_frame",
     "RectangleMetric": "semgrasp.eval.rectangle_metric",
     "SegmentationMetric": "semgrasp.eval.segmentation_metric",
 }

@@ -1,5 +1,10 @@
 """The report's figures as PNG bytes (matplotlib, Agg): per-class IoU, confusion matrices,
-accuracy against latency, success rates with their intervals. Our rows only.
+accuracy against latency, success rates with their intervals. Our rows only, named as the
+tables name them (distinct within a table).
+
+Scatter plots name their points in a legend (never printed beside the point, where labels
+overprint one another), put protocols that do not compare in panels of their own, and start
+both axes at 0 with percentages up to 100, so a gap is drawn at its true size.
 
 A record of more than `MAX_PLOT_CLASSES` classes gets no per-class or confusion figure (the
 figure would be too large to draw); labels longer than `MAX_LABEL` characters are cut.
@@ -13,9 +18,11 @@ from typing import Any
 
 import numpy as np
 
+from semgrasp.datasets.visualise import fit_figure
 from semgrasp.errors import DataError
-from semgrasp.eval.leaderboard import Leaderboard, LoadedRecord, is_missing
+from semgrasp.eval.leaderboard import Leaderboard, is_missing
 from semgrasp.eval.record_metrics import checked, field, number, per_class
+from semgrasp.eval.result_rows import LoadedRecord
 
 MAX_PLOT_CLASSES = 100
 MAX_LABEL = 80
@@ -59,7 +66,7 @@ def class_iou_figure(names: list[str], values: list[float | None], title: str) -
     """Bars of per-class IoU (%); classes excluded from scoring (None) are marked, not 0."""
     plt = _pyplot()
     heights = [0.0 if v is None else 100.0 * v for v in values]
-    figure, axes = plt.subplots(figsize=(max(4.0, 0.4 * len(names) + 2), 3.2))
+    figure, axes = plt.subplots(figsize=(max(4.0, 0.4 * len(names) + 2), 3.2), layout="constrained")
     bars = axes.bar(range(len(names)), heights, color="#3b75af")
     for bar, value in zip(bars, values, strict=True):
         if value is None:
@@ -70,36 +77,65 @@ def class_iou_figure(names: list[str], values: list[float | None], title: str) -
     axes.set_ylim(0, 100)
     axes.set_ylabel("IoU %")
     axes.set_title(_clip(title), fontsize=9)
-    figure.tight_layout()
-    return figure
+    return fit_figure(figure)
 
 
-def _scatter(points: list[tuple[str, float, float]], xlabel: str, ylabel: str, title: str):
+# ten colours × four markers: forty points that a legend tells apart
+_COLOURS = [f"C{k}" for k in range(10)]
+_MARKERS = ["o", "s", "^", "D"]
+
+
+Panel = tuple[str, str, str, list[tuple[str, float, float]]]
+
+
+def scatter_figure(panels: list[Panel]) -> Any:
+    """One panel per (title, x label, y label, [(label, x, y fraction)]), stacked: every
+    point its own colour
+    and marker, named in a legend beside its panel (no label is printed on the plot, so none
+    can cover another). Both axes start at 0, y (percent) ends at 100: a gap between two
+    points is shown at its true size."""
     plt = _pyplot()
-    figure, axes = plt.subplots(figsize=(6.0, 4.0))
-    for label, x, y in points:
-        axes.scatter([x], [100.0 * y])
-        axes.annotate(
-            _clip(label), (x, 100.0 * y), fontsize=7, xytext=(4, 4), textcoords="offset points"
-        )
-    axes.set_xlabel(xlabel)
-    axes.set_ylabel(ylabel)
-    axes.set_title(title, fontsize=9)
-    axes.grid(alpha=0.3)
-    figure.tight_layout()
-    return figure
+    heights = [max(2.6, 0.19 * len(points) + 0.6) for *_, points in panels]
+    figure, axes_list = plt.subplots(
+        len(panels),
+        1,
+        figsize=(5.2, sum(heights)),
+        squeeze=False,
+        height_ratios=heights,
+        layout="constrained",  # makes room for the legends beside the panels
+    )
+    for axes, (title, xlabel, ylabel, points) in zip(axes_list[:, 0], panels, strict=True):
+        for k, (label, x, y) in enumerate(points):
+            axes.scatter(
+                [x],
+                [100.0 * y],
+                color=_COLOURS[k % len(_COLOURS)],
+                marker=_MARKERS[(k // len(_COLOURS)) % len(_MARKERS)],
+                label=_clip(label),
+                zorder=3,
+            )
+        right = max(x for _, x, _ in points)
+        # a margin of 3 % beyond 0 and 100 so a point at either end is drawn whole
+        axes.set_xlim(-0.03 * right if right > 0 else 0, 1.1 * right if right > 0 else 1)
+        axes.set_ylim(-3, 103)
+        axes.set_yticks(range(0, 101, 20))
+        axes.set_xlabel(xlabel, fontsize=8)
+        axes.set_ylabel(ylabel, fontsize=8)
+        axes.set_title(title, fontsize=9)
+        axes.grid(alpha=0.3)
+        axes.legend(loc="center left", bbox_to_anchor=(1.02, 0.5), fontsize=7, frameon=False)
+    return fit_figure(figure)
 
 
-def _short_label(row: dict[str, Any]) -> str:
-    protocol = str(row.get("protocol", ""))
-    where = "sim" if protocol.startswith("SAPIEN") else "images" if protocol else ""
-    return f"{row['method']} [{where}]" if where else str(row["method"])
+def _protocol(row: dict[str, Any]) -> str:
+    """``sim`` / ``images`` for a task-grasp row, from its protocol text."""
+    return "sim" if str(row.get("protocol", "")).startswith("SAPIEN") else "images"
 
 
 def intervals_figure(rows: list[tuple[str, float, list[float]]], title: str) -> Any:
     """Success rates (%) with their 95 % intervals as horizontal error bars."""
     plt = _pyplot()
-    figure, axes = plt.subplots(figsize=(7.0, 0.35 * len(rows) + 1.5))
+    figure, axes = plt.subplots(figsize=(7.0, 0.35 * len(rows) + 1.5), layout="constrained")
     y = np.arange(len(rows))
     rates = np.array([100.0 * r for _, r, _ in rows])
     low = np.array([100.0 * ci[0] for *_, ci in rows])
@@ -108,13 +144,13 @@ def intervals_figure(rows: list[tuple[str, float, list[float]]], title: str) -> 
     below, above = np.maximum(rates - low, 0), np.maximum(high - rates, 0)
     axes.errorbar(rates, y, xerr=[below, above], fmt="o", capsize=3)
     axes.set_yticks(y, [_clip(label) for label, *_ in rows], fontsize=7)
-    axes.set_xlim(0, 100)
+    axes.set_xlim(-3, 103)  # a rate of 0 or 100 drawn whole
+    axes.set_xticks(range(0, 101, 20))
     axes.set_xlabel("success % (95 % Wilson interval)")
     axes.invert_yaxis()
     axes.set_title(title, fontsize=9)
     axes.grid(axis="x", alpha=0.3)
-    figure.tight_layout()
-    return figure
+    return fit_figure(figure)
 
 
 def _confusion(matrix: list[Any], classes: int, source: str) -> np.ndarray:
@@ -133,9 +169,9 @@ def _confusion(matrix: list[Any], classes: int, source: str) -> np.ndarray:
     return np.array(counts, dtype=np.float64).reshape(side, side)
 
 
-def _class_figures(item: LoadedRecord) -> list[tuple[str, str, Any]]:
-    """The per-class IoU bars and the confusion matrix of an ``eval.seg`` record; none for
-    more than `MAX_PLOT_CLASSES` classes."""
+def _class_figures(item: LoadedRecord, name: str) -> list[tuple[str, str, Any]]:
+    """The per-class IoU bars and the confusion matrix of an ``eval.seg`` record, titled with
+    its row's `name`; none for more than `MAX_PLOT_CLASSES` classes."""
     from semgrasp.eval.segmentation_plot import confusion_figure
 
     source = str(item.path)
@@ -148,32 +184,34 @@ def _class_figures(item: LoadedRecord) -> list[tuple[str, str, Any]]:
     figures = []
     if classes:
         ious = [number(c.get("iou"), source, f"per_class.{k}.iou") for k, c in enumerate(classes)]
-        title = f"per-class IoU: {item.label}"
-        figures.append((f"class_iou_{item.label}", title, class_iou_figure(names, ious, title)))
+        title = f"per-class IoU: {name}"
+        figures.append((f"class_iou_{name}", title, class_iou_figure(names, ious, title)))
     if matrix:
         figures.append(
             (
-                f"confusion_{item.label}",
-                f"confusion matrix: {item.label}",
+                f"confusion_{name}",
+                f"confusion matrix: {name}",
                 confusion_figure(
                     _confusion(matrix, len(classes), source),
                     names or [str(k) for k in range(len(matrix))],
-                    _clip(item.label),
+                    _clip(name),
                 ),
             )
         )
     return figures
 
 
-def report_plots(board: Leaderboard) -> list[Plot]:
-    """Every figure the records allow, in a fixed order."""
+def report_figures(board: Leaderboard) -> list[tuple[str, str, Any]]:
+    """(name, title, matplotlib figure) of every figure the records allow, in a fixed order
+    (the caller closes them)."""
+    tables = {t.key: t for t in board.tables}
+    names = {row["record"]: row["method"] for row in tables["segmentation"].rows}
     figures = [
         figure
         for item in board.used
         if item.record["kind"] == "eval.seg"
-        for figure in _class_figures(item)
+        for figure in _class_figures(item, names.get(item.label, item.label))
     ]
-    tables = {t.key: t for t in board.tables}
     seg_points = [
         (r["method"], r["fps"], r["miou"])
         for r in tables["segmentation"].rows
@@ -183,8 +221,17 @@ def report_plots(board: Leaderboard) -> list[Plot]:
         figures.append(
             (
                 "miou_vs_fps",
-                "MIoU against speed",
-                _scatter(seg_points, "FPS (network)", "MIoU %", "segmentation: MIoU vs FPS"),
+                "segmentation: MIoU against network FPS (axes from 0)",
+                scatter_figure(
+                    [
+                        (
+                            "segmentation: MIoU vs speed",
+                            "FPS (network, from bench model)",
+                            "MIoU %",
+                            seg_points,
+                        )
+                    ]
+                ),
             )
         )
     grasp_points = []
@@ -193,32 +240,60 @@ def report_plots(board: Leaderboard) -> list[Plot]:
             if not is_missing(row.get(key)) and not is_missing(row.get("end_to_end_ms")):
                 label = f"{row['method']} {name}".strip()
                 grasp_points.append((label, row["end_to_end_ms"], row[key]))
+    task_points: dict[str, list[tuple[str, float, float]]] = {"images": [], "sim": []}
     for row in tables["task_grasp"].rows:
         if not is_missing(row.get("success_rate")) and not is_missing(row.get("detection_s")):
-            grasp_points.append((row["method"], 1000.0 * row["detection_s"], row["success_rate"]))
-    if grasp_points:
+            task_points[_protocol(row)].append(
+                (row["method"], 1000.0 * row["detection_s"], row["success_rate"])
+            )
+    panels: list[Panel] = [
+        panel
+        for panel in (
+            (
+                "grasp detection (rectangle metric)",
+                "end-to-end ms per image",
+                "accuracy %",
+                grasp_points,
+            ),
+            (
+                "task-oriented image queries (rectangle metric)",
+                "median ms per query",
+                "accuracy %",
+                task_points["images"],
+            ),
+            (
+                "SAPIEN grasp trials",
+                "mean detection ms per trial",
+                "success %",
+                task_points["sim"],
+            ),
+        )
+        if panel[-1]
+    ]
+    if panels:
         figures.append(
             (
                 "accuracy_vs_latency",
-                "grasp accuracy against latency",
-                _scatter(
-                    grasp_points,
-                    "latency per image (ms): end to end / detection time",
-                    "accuracy or success %",
-                    "grasping: accuracy vs latency",
-                ),
+                "grasping: accuracy against latency, one panel per protocol (axes from 0)",
+                scatter_figure(panels),
             )
         )
     for key in ("task_grasp", "viewpoint"):
         rows = [
-            (_short_label(r), r["success_rate"], r["ci"])
+            (f"{r['method']} [{_protocol(r)}]" if key == "task_grasp" else r["method"],)
+            + (r["success_rate"], r["ci"])
             for r in tables[key].rows
             if not is_missing(r.get("success_rate")) and r.get("ci")
         ]
         if rows:
             title = f"{tables[key].title}: success with 95 % interval"
             figures.append((f"success_{key}", title, intervals_figure(rows, title)))
+    return figures
+
+
+def report_plots(board: Leaderboard) -> list[Plot]:
+    """Every figure of `report_figures` as PNG, named ``NN_<name>``."""
     return [
         Plot(f"{k + 1:02d}_{_slug(name)}", title, _png(figure))
-        for k, (name, title, figure) in enumerate(figures)
+        for k, (name, title, figure) in enumerate(report_figures(board))
     ]

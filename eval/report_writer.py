@@ -5,6 +5,7 @@ Layout of the output folder::
     report.md            tables, then figures linked from plots/
     report.html          the same tables with the figures embedded (base64 PNG), no assets
     report.json          the rows as numbers (fractions), references, skipped records
+    results.csv          every result, one per line (`semgrasp.eval.record_frame.frame_csv`)
     <table>.csv          our rows of each non-empty table (fractions, as in the records)
     <table>_reference.csv  the papers' rows of that table
     plots/NN_<name>.png
@@ -45,7 +46,7 @@ def format_cell(column: Column, row: dict[str, Any]) -> str:
         if not is_missing(std) and folds and folds > 1:
             text += f" ± {100.0 * std:.2f}"
         if folds:
-            text += f" ({folds})"
+            text += f" ({int(folds)})"
         return text
     if kind == "ci":
         return f"{100.0 * value[0]:.1f}–{100.0 * value[1]:.1f}"
@@ -170,6 +171,14 @@ figure { display: inline-block; margin: 0.5em; } img { max-width: 100%; }
 """
 
 
+def _html_inline(text: str) -> str:
+    """`text` escaped, its Markdown code spans (```x```) as ``<code>x</code>``."""
+    parts = html.escape(text).split("`")
+    if len(parts) % 2 == 0:  # an unpaired backtick: shown as it is
+        return html.escape(text)
+    return "".join(f"<code>{p}</code>" if k % 2 else p for k, p in enumerate(parts))
+
+
 def render_html(board: Leaderboard, plots: list[Plot], title: str) -> str:
     out = [
         "<!DOCTYPE html>",
@@ -193,7 +202,7 @@ def render_html(board: Leaderboard, plots: list[Plot], title: str) -> str:
         if table.references:
             out.append("<p>Reported by the papers (not measured here):</p>")
             out += _html_table(reference_columns(table), table.references, "reference")
-        out += [f"<blockquote>{html.escape(note)}</blockquote>" for note in table.notes]
+        out += [f"<blockquote>{_html_inline(note)}</blockquote>" for note in table.notes]
         out.append("</section>")
     if plots:
         out.append('<section id="figures"><h2>Figures</h2>')
@@ -270,6 +279,11 @@ def write_report(
         ):
             atomic_write_text(folder / name, text)
             written[name] = folder / name
+        if board.frame is not None:
+            from semgrasp.eval.record_frame import frame_csv
+
+            atomic_write_text(folder / "results.csv", frame_csv(board.frame))
+            written["results.csv"] = folder / "results.csv"
         atomic_write_json(folder / "report.json", report_json(board, figures))
         written["report.json"] = folder / "report.json"
         return written

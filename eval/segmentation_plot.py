@@ -30,13 +30,15 @@ def confusion_figure(confusion: np.ndarray, class_names: Sequence[str], title: s
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from semgrasp.datasets.visualise import fit_figure
+
     counts = np.asarray(confusion, dtype=np.float64)
     totals = counts.sum(axis=1, keepdims=True)
     with np.errstate(invalid="ignore", divide="ignore"):
         share = np.where(totals > 0, counts / totals, np.nan)
     n = len(class_names)
     side = max(4.0, 0.45 * n + 2)
-    figure, axes = plt.subplots(figsize=(side, side))
+    figure, axes = plt.subplots(figsize=(side, side), layout="constrained")
     image = axes.imshow(share, vmin=0, vmax=1, cmap="viridis")
     axes.set_xticks(range(n), class_names, rotation=90)
     axes.set_yticks(range(n), class_names)
@@ -57,6 +59,5 @@ def confusion_figure(confusion: np.ndarray, class_names: Sequence[str], title: s
                         fontsize=7,
                         color=colour,
                     )
-    figure.colorbar(image, ax=axes, fraction=0.046)
-    figure.tight_layout()
-    return figure
+    figure.colorbar(image, ax=axes, fraction=0.046, label="share of the true class's pixels")
+    return fit_figure(figure)

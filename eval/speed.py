@@ -4,9 +4,11 @@
 - The model is in eval mode under ``torch.inference_mode()``; fp32 unless asked otherwise.
 - Warm-up iterations first (not timed), then `iterations` timed ones.
 - On CUDA, ``torch.cuda.synchronize()`` before every clock read, so queued kernels count.
-- Two things are timed separately: **network** (a prepared input tensor → logits) and
-  **end to end** (an H×W×3 uint8 image → normalise → tensor → logits → argmax → uint8 label
-  map on the host). Data loading and decoding are outside both.
+- Two things are timed, in the **same calls**: **end to end** (an H×W×3 uint8 image →
+  normalise → tensor → logits → argmax → uint8 label map on the host) and, inside it,
+  **network** (the model stage alone: prepared input tensor → logits). Every call's network
+  time is part of its end-to-end time, so end-to-end FPS can never exceed network FPS (the
+  median of per-call values keeps that order). Data loading and decoding are outside both.
 - Reported: median and p90 seconds per batch and FPS = batch / median; the device, thread
   count, dtype and library versions go into the record.
 - Several candidates are timed **alternately** (one iteration each, in rotating order), so a
@@ -15,7 +17,6 @@
 
 from __future__ import annotations
 
-import platform
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -51,40 +52,40 @@ def normalise(images: np.ndarray) -> np.ndarray:
 
 @dataclass
 class Candidate:
-    """One thing to time: `network(x)` on a prepared input, `end_to_end(images)` from uint8."""
+    """One thing to time, as the three stages of one end-to-end call: `prepare()` (uint8
+    images → model input), `network(x)` (→ logits), `finish(y)` (→ uint8 label map on the
+    host)."""
 
     name: str
-    network: Callable[[], Any]
-    end_to_end: Callable[[], Any]
+    prepare: Callable[[], Any]
+    network: Callable[[Any], Any]
+    finish: Callable[[Any], Any]
 
 
 def torch_candidate(
     name: str, model: nn.Module, images: np.ndarray, device: torch.device, dtype: torch.dtype
 ) -> Candidate:
     model = model.eval().to(device=device, dtype=dtype)
-    prepared = torch.from_numpy(normalise(images)).to(device=device, dtype=dtype)
 
-    def network() -> Any:
+    def prepare() -> torch.Tensor:
+        return torch.from_numpy(normalise(images)).to(device=device, dtype=dtype)
+
+    def network(tensor: torch.Tensor) -> torch.Tensor:
         with torch.inference_mode():
-            return model(prepared)
+            return model(tensor)
 
-    def end_to_end() -> np.ndarray:
-        with torch.inference_mode():
-            tensor = torch.from_numpy(normalise(images)).to(device=device, dtype=dtype)
-            return model(tensor).argmax(1).to(torch.uint8).cpu().numpy()
+    def finish(logits: torch.Tensor) -> np.ndarray:
+        return logits.argmax(1).to(torch.uint8).cpu().numpy()
 
-    return Candidate(name, network, end_to_end)
+    return Candidate(name, prepare, network, finish)
 
 
 def onnx_candidate(
     name: str, session: Callable[[np.ndarray], np.ndarray], images: np.ndarray
 ) -> Candidate:
-    prepared = normalise(images)
-
-    def end_to_end() -> np.ndarray:
-        return session(normalise(images)).argmax(1).astype(np.uint8)
-
-    return Candidate(name, lambda: session(prepared), end_to_end)
+    return Candidate(
+        name, lambda: normalise(images), session, lambda logits: logits.argmax(1).astype(np.uint8)
+    )
 
 
 def _stats(seconds: list[float], batch: int) -> dict[str, float]:
@@ -100,6 +101,10 @@ def _stats(seconds: list[float], batch: int) -> dict[str, float]:
     }
 
 
+def _call(candidate: Candidate) -> Any:
+    return candidate.finish(candidate.network(candidate.prepare()))
+
+
 def time_alternately(
     candidates: list[Candidate],
     *,
@@ -108,23 +113,31 @@ def time_alternately(
     iterations: int = 30,
     synchronize: Callable[[], None] = lambda: None,
 ) -> dict[str, dict[str, dict[str, float]]]:
-    """Time every candidate's network and end-to-end paths, interleaved; stats per candidate."""
+    """Time every candidate's end-to-end calls and their network stage, interleaved (one call
+    each, in rotating order); stats per candidate: ``{"network": …, "end_to_end": …}``."""
     results: dict[str, dict[str, list[float]]] = {
         c.name: {"network": [], "end_to_end": []} for c in candidates
     }
-    for mode in ("network", "end_to_end"):
-        for _ in range(warmup):
-            for candidate in candidates:
-                getattr(candidate, mode)()
-        synchronize()
-        for step in range(iterations):
-            shift = step % len(candidates)
-            for candidate in candidates[shift:] + candidates[:shift]:
-                synchronize()
-                start = time.perf_counter()
-                getattr(candidate, mode)()
-                synchronize()
-                results[candidate.name][mode].append(time.perf_counter() - start)
+    for _ in range(warmup):
+        for candidate in candidates:
+            _call(candidate)
+    synchronize()
+    for step in range(iterations):
+        shift = step % len(candidates)
+        for candidate in candidates[shift:] + candidates[:shift]:
+            synchronize()
+            start = time.perf_counter()
+            prepared = candidate.prepare()
+            synchronize()
+            network_start = time.perf_counter()
+            logits = candidate.network(prepared)
+            synchronize()
+            network_end = time.perf_counter()
+            candidate.finish(logits)
+            synchronize()
+            end = time.perf_counter()
+            results[candidate.name]["network"].append(network_end - network_start)
+            results[candidate.name]["end_to_end"].append(end - start)
     return {
         name: {mode: _stats(seconds, batch) for mode, seconds in modes.items()}
         for name, modes in results.items()
@@ -133,11 +146,10 @@ def time_alternately(
 
 def environment(device: torch.device, threads: int, dtype: torch.dtype) -> dict[str, Any]:
     """Where and how the timing ran: device name, threads, dtype, library versions."""
+    from semgrasp.records import device_facts
+
     facts: dict[str, Any] = {
-        "device": str(device),
-        "device_name": torch.cuda.get_device_name(device)
-        if device.type == "cuda"
-        else platform.processor() or platform.machine(),
+        **device_facts(device),
         "threads": threads,
         "dtype": str(dtype).replace("torch.", ""),
         "versions": {"torch": torch.__version__, "numpy": np.__version__},
@@ -249,8 +261,10 @@ def benchmark(
             "iterations": iterations,
             "alternated": len(specs) > 1,
             "timed": {
-                "network": "prepared input tensor → logits",
+                "network": "prepared input tensor → logits (the model stage of each "
+                "end-to-end call)",
                 "end_to_end": "uint8 image → normalise → logits → argmax → uint8 map on host",
+                "same_calls": True,
             },
             "num_classes": num_classes,
             "weights": "random (speed does not depend on them)",

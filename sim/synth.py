@@ -35,8 +35,8 @@ import numpy as np
 from semgrasp.atomic import atomic_write_json, atomic_write_text
 from semgrasp.datasets.catalogue import Catalogue, load_catalogue
 from semgrasp.datasets.sample import BACKGROUND, Instance, Sample, empty_grasps
-from semgrasp.datasets.visualise import sample_panel
-from semgrasp.image_io import write_depth, write_image
+from semgrasp.datasets.visualise import sample_figure, save_figure
+from semgrasp.image_io import write_depth
 from semgrasp.ownership import output_folder
 from semgrasp.sim.camera_geometry import look_at, top_down
 
@@ -228,7 +228,7 @@ def _write_scene(index: int) -> list[tuple[str, dict[str, Any]]]:
     parts = []
     for sample in generator.scene(index):
         if index < state["preview"]:
-            write_image(out / "preview" / f"{sample.stem}.png", sample_panel(sample))
+            save_figure(sample_figure(sample), out / "preview" / f"{sample.stem}.png")
         part = {name: writer.write(sample) for name, writer in writers.items()}
         write_depth(out / "depth" / f"{sample.stem}.tiff", sample.depth)
         atomic_write_json(

@@ -103,6 +103,7 @@ def test_run_directory_metrics_and_checkpoints(tmp_path):
     assert last["builder"] == "improved_deeplabv3plus" and last["classes"] == SHAPE_CLASSES
     assert last["epoch"] == 2 and last["step"] == 2 * (16 // 4) and "optimizer" in last
     assert (run / "checkpoints" / "best.pt").is_file()
+    assert not (run / "tensorboard").exists()  # only with train.tensorboard
     with pytest.raises(SemgraspError, match="already there"):
         Engine(config, task_for(config), run).fit()
     with pytest.raises(SemgraspError, match="nothing to resume"):
@@ -218,3 +219,61 @@ def test_a_run_folder_has_one_writer(tmp_path):
     with folder_lock(run), pytest.raises(FolderBusy, match="another semgrasp process"):
         Engine(config, task_for(config), run).fit()
     assert not run.exists()
+
+
+def read_events(folder: Path):
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    events = EventAccumulator(str(folder), size_guidance={"scalars": 0, "images": 0})
+    events.Reload()
+    return events
+
+
+def test_tensorboard_logs_every_epoch_and_a_resume_continues_it(tmp_path, monkeypatch):
+    pytest.importorskip("tensorboard")
+    import semgrasp.engine
+
+    noted = []
+    monkeypatch.setattr(semgrasp.engine, "note_written", noted.append)
+    options = [*TINY, "train.tensorboard=true", "train.tensorboard_images=2"]
+    one = segmentation_config("quick", [*options, "train.phases=[{epochs: 1, batch_size: 4}]"])
+    two = segmentation_config("quick", [*options, "train.phases=[{epochs: 2, batch_size: 4}]"])
+    run = tmp_path / "run"
+    Engine(one, task_for(one, train=8, val=3), run).fit()
+    after_one = (run / "checkpoints" / "last.pt").read_bytes()
+    Engine(two, task_for(two, train=8, val=3), run).fit(resume=True)
+    # As if killed after epoch 2's events but before its checkpoint: resumed from epoch 1
+    # again, the new file hides the old epoch 2 (TensorBoard's purge step).
+    (run / "checkpoints" / "last.pt").write_bytes(after_one)
+    Engine(two, task_for(two, train=8, val=3), run).fit(resume=True)
+
+    board = run / "tensorboard"
+    files = sorted(board.iterdir())
+    assert len(files) == 3 and all(f.name.startswith("events.out.tfevents.") for f in files)
+    assert set(files) <= set(noted)  # in the ledger of a folder semgrasp owns (the demo's)
+    events = read_events(board)
+    scalars = set(events.Tags()["scalars"])
+    assert {"train/loss", "train/lr", "time/epoch_seconds", "val/miou", "val/mpa"} <= scalars
+    assert "val/per_class/disc/iou" in scalars  # per-class rows by class name
+    lines = [json.loads(t) for t in (run / "metrics.jsonl").read_text().splitlines()]
+    for tag, key in (("train/loss", "train_loss"), ("train/lr", "lr")):
+        values = events.Scalars(tag)
+        assert [v.step for v in values] == [1, 2], tag  # one per epoch, continued
+        assert [v.value for v in values] == pytest.approx([line[key] for line in lines])
+    assert [v.value for v in events.Scalars("val/miou")] == pytest.approx(
+        [line["val"]["miou"] for line in lines]
+    )
+    assert sorted(events.Tags()["images"]) == ["preview/0", "preview/1"]
+    image = events.Images("preview/0")
+    assert [v.step for v in image] == [1, 2]
+    assert (image[-1].width, image[-1].height) == (3 * 48, 48)  # image | truth | prediction
+
+
+def test_tensorboard_without_the_package_writes_nothing(tmp_path, monkeypatch):
+    monkeypatch.setitem(sys.modules, "torch.utils.tensorboard", None)  # import fails
+    config = segmentation_config(
+        "quick", [*TINY, "train.phases=[{epochs: 1, batch_size: 4}]", "train.tensorboard=true"]
+    )
+    with pytest.raises(SemgraspError, match=r"pip install 'semgrasp\[tensorboard\]'"):
+        Engine(config, task_for(config, train=4, val=1), tmp_path / "run").fit()
+    assert not any(tmp_path.iterdir())

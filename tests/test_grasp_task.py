@@ -2,6 +2,7 @@ import json
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 import torch
 
@@ -10,7 +11,7 @@ from grasp_scenes import make_scene  # noqa: E402
 
 from semgrasp.engine import Engine  # noqa: E402
 from semgrasp.errors import SemgraspError  # noqa: E402
-from semgrasp.grasp_task import GraspTask, grasp_config  # noqa: E402
+from semgrasp.grasp_task import GraspTask, grasp_config, view_pictures  # noqa: E402
 from semgrasp.task_grasp_pipeline import GraspNet  # noqa: E402
 
 
@@ -151,3 +152,26 @@ def test_multitask_rem_class_selects_the_targets_grasps(tmp_path):
             other.update(result.grasp[None], None, wrong, image_id=f"{seed}{target}")
     assert metric.compute()["accuracy"] >= 0.8, metric.compute()
     assert other.compute()["accuracy"] <= 0.1, other.compute()
+
+
+def _first_batch(dataset, count):
+    from torch.utils.data import DataLoader
+
+    return next(iter(DataLoader(dataset, batch_size=count)))
+
+
+@pytest.mark.parametrize("recipe", ["grconvnet", "rem"])
+def test_preview_shows_truth_prediction_and_quality(recipe):
+    """The TensorBoard previews: view with its labels | with the top prediction | quality map
+    (grasp-map networks; an anchor detector has no quality map)."""
+    cfg = config(1) if recipe == "grconvnet" else rem_config(1)
+    task = GraspTask(cfg, train_source=[make_scene(i) for i in range(2)], val_source=None)
+    model = task.build_model().eval()
+    with torch.no_grad():
+        pictures = task.preview(model, _first_batch(task.train_dataset(), 2), torch.device("cpu"))
+    panels = 3 if recipe == "grconvnet" else 2
+    assert [tag for tag, _ in pictures] == ["0", "1"]
+    for _, picture in pictures:
+        assert picture.shape == (64, panels * 64, 3) and picture.dtype == np.uint8
+    view = view_pictures(_first_batch(task.train_dataset(), 1)["input"], "rgbd")[0]
+    assert (pictures[0][1][:, :64] != view).any()  # the labelled grasps are drawn on the view

@@ -20,7 +20,8 @@ import pytest
 from hypothesis import strategies as st
 
 from semgrasp.errors import DataError
-from semgrasp.eval.leaderboard import build_leaderboard, collect_records
+from semgrasp.eval.leaderboard import build_leaderboard
+from semgrasp.eval.record_frame import collect_records
 from semgrasp.eval.record_metrics import METRICS, metric_value
 from semgrasp.eval.report_writer import render_markdown
 from semgrasp.records import MAX_RECORD_DEPTH, read_record

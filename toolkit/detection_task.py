@@ -32,6 +32,8 @@ from semgrasp.engine import TRAIN_DEFAULTS
 from semgrasp.errors import SemgraspError
 
 MAX_BOXES = 100  # ground-truth boxes per item a batch can carry
+PREVIEW_SCORE = 0.5  # detections drawn in the TensorBoard previews (the metric's threshold)
+BOX_COLOUR = (255, 40, 40)
 
 DETECTION_DEFAULTS: dict[str, Any] = {
     "name": None,
@@ -101,6 +103,30 @@ def score_detector(detector: Any, source: Any, *, score_threshold: float = 0.5):
             index, detections.boxes, detections.scores, detections.labels, gt_boxes, gt_labels
         )
     return metric, seconds
+
+
+def draw_boxes(
+    image: np.ndarray, boxes: np.ndarray, labels: np.ndarray, class_names: Sequence[str]
+) -> np.ndarray:
+    """A copy of RGB `image` with (K, 4) ``x0, y0, x1, y1`` `boxes` and their class names."""
+    import cv2
+
+    canvas = np.ascontiguousarray(image.copy())
+    for (x0, y0, x1, y1), label in zip(np.asarray(boxes).reshape(-1, 4), labels, strict=True):
+        start, end = (round(float(x0)), round(float(y0))), (round(float(x1)), round(float(y1)))
+        cv2.rectangle(canvas, start, end, BOX_COLOUR, 1, cv2.LINE_AA)
+        name = class_names[int(label)] if 0 <= int(label) < len(class_names) else str(label)
+        cv2.putText(
+            canvas,
+            name,
+            (start[0], max(start[1] - 2, 8)),
+            cv2.FONT_HERSHEY_SIMPLEX,
+            0.3,
+            BOX_COLOUR,
+            1,
+            cv2.LINE_AA,
+        )
+    return canvas
 
 
 class DetectionDataset:
@@ -264,6 +290,33 @@ class DetectionTask:
                 gt_boxes,
                 gt_labels,
             )
+
+    def preview(
+        self, model: nn.Module, batch: Any, device: torch.device
+    ) -> list[tuple[str, np.ndarray]]:
+        """Per item of `batch` (validation items, the network's square input): the image with
+        its ground-truth boxes | with the detections scoring at least `PREVIEW_SCORE`."""
+        outputs, targets = self.forward(model, batch, device)
+        images = batch["image"].float().numpy().transpose(0, 2, 3, 1)
+        images = np.clip(images * 255.0, 0, 255).round().astype(np.uint8)
+        pictures = []
+        for k, image in enumerate(images):
+            count = int(targets.counts[k])
+            truth = draw_boxes(
+                image,
+                targets.boxes[k, :count].numpy(),
+                targets.labels[k, :count].numpy(),
+                self.class_names,
+            )
+            keep = outputs[k]["scores"].detach().float().cpu().numpy() >= PREVIEW_SCORE
+            found = draw_boxes(
+                image,
+                outputs[k]["boxes"].detach().float().cpu().numpy()[keep],
+                outputs[k]["labels"].cpu().numpy()[keep],
+                self.class_names,
+            )
+            pictures.append((str(k), np.concatenate([truth, found], axis=1)))
+        return pictures
 
     def checkpoint_fields(self) -> dict[str, Any]:
         return {

@@ -11,10 +11,18 @@ Run directory (``runs/<name>/``):
 - ``metrics.jsonl``: one JSON line per epoch (phase, lr, train loss, validation metrics, time)
 - ``checkpoints/last.pt`` after every epoch, ``checkpoints/best.pt`` at the best monitored
   validation value (see `semgrasp.checkpoint` for their content)
+- ``tensorboard/`` with ``train.tensorboard: true`` (``--tensorboard``): TensorBoard event
+  files, one value per epoch (global step = the epoch number, from 1): ``train/loss``,
+  ``train/lr``, ``time/epoch_seconds``, ``val/<metric>`` for every number of the metric's
+  summary, and ``preview/<tag>`` images of the first ``train.tensorboard_images`` validation
+  items from the task's optional ``preview`` method. Needs the ``tensorboard`` extra.
 
 ``resume=True`` continues from ``checkpoints/last.pt``: model, optimizer, AMP scaler, epoch
 and step come back, and since every random choice is seeded from (seed, epoch), a resumed run
-computes what the uninterrupted run would have (on the same device and thread count).
+computes what the uninterrupted run would have (on the same device and thread count). A
+resumed run's TensorBoard events go to a new file in the same folder, which hides what an
+earlier file holds from the resumed epoch on (TensorBoard's purge step), so the curves
+continue from the checkpoint's epoch.
 """
 
 from __future__ import annotations
@@ -63,7 +71,10 @@ TRAIN_DEFAULTS: dict[str, Any] = {
     "monitor": None,
     "monitor_mode": "max",
     "init": None,  # a checkpoint (or zoo:NAME) of the same model to start from: fine-tuning
+    "tensorboard": False,  # TensorBoard event files in runs/<name>/tensorboard/
+    "tensorboard_images": 4,  # validation items shown as preview images each epoch (0: none)
 }
+TENSORBOARD_INSTALL = "pip install 'semgrasp[tensorboard]'"
 
 
 class Metric(Protocol):
@@ -101,6 +112,11 @@ class Task(Protocol):
         """``builder``, ``model_options``, ``classes`` (and anything else worth keeping)."""
         ...
 
+    # Optional (the engine looks it up with getattr; a task without it logs no images):
+    # def preview(self, model, batch, device) -> list[tuple[str, np.ndarray]]
+    #     `model` (in eval mode, under no_grad) on a batch of the first validation items;
+    #     returns (tag, H×W×3 uint8 RGB picture) pairs for TensorBoard, ``preview/<tag>``.
+
 
 @dataclass
 class RunPaths:
@@ -125,6 +141,10 @@ class RunPaths:
     @property
     def best(self) -> Path:
         return self.checkpoints / "best.pt"
+
+    @property
+    def tensorboard(self) -> Path:
+        return self.root / "tensorboard"
 
 
 def seed_everything(seed: int) -> None:
@@ -198,6 +218,80 @@ def _jsonable(value: Any) -> Any:
     return value
 
 
+def summary_writer_class() -> type:
+    """`torch.utils.tensorboard.SummaryWriter`, or `SemgraspError` saying how to install it."""
+    try:
+        from torch.utils.tensorboard import SummaryWriter
+    except ImportError:
+        raise SemgraspError(
+            "train.tensorboard (--tensorboard) needs the tensorboard package: "
+            f"{TENSORBOARD_INSTALL}"
+        ) from None
+    return SummaryWriter
+
+
+def _number(value: Any) -> bool:
+    return isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(
+        value, (bool, np.bool_)
+    )
+
+
+def scalar_values(values: Mapping[str, Any], prefix: str) -> dict[str, float]:
+    """``{prefix/key: number}`` for every finite number in `values`: nested mappings as
+    ``prefix/key/sub``, a list of mappings with a ``name`` (per-class rows) as
+    ``prefix/key/<name>/sub``; booleans, None (a NaN in JSON), text and other lists are left
+    out."""
+    scalars: dict[str, float] = {}
+    for key, value in values.items():
+        tag = f"{prefix}/{key}"
+        if isinstance(value, Mapping):
+            scalars.update(scalar_values(value, tag))
+        elif (
+            isinstance(value, list)
+            and value
+            and all(isinstance(row, Mapping) and "name" in row for row in value)
+        ):
+            for row in value:
+                numbers = {k: v for k, v in row.items() if k not in ("name", "class")}
+                scalars.update(scalar_values(numbers, f"{tag}/{row['name']}"))
+        elif _number(value) and math.isfinite(float(value)):
+            scalars[tag] = float(value)
+    return scalars
+
+
+class _Board:
+    """Rank 0's TensorBoard writer of a run: per-epoch scalars and the task's previews."""
+
+    def __init__(self, folder: Path, first_epoch: int, images: int) -> None:
+        writer_class = summary_writer_class()
+        folder.mkdir(parents=True, exist_ok=True)
+        before = set(folder.iterdir())
+        # purge_step: events an earlier file holds from this epoch on (written after the last
+        # checkpoint by a killed run) are hidden, so a resumed run's curves do not double back.
+        self.writer = writer_class(str(folder), purge_step=first_epoch if first_epoch > 1 else None)
+        for path in sorted(set(folder.iterdir()) - before):
+            note_written(path)
+        self.images = images
+
+    def log(self, line: Mapping[str, Any], pictures: list[tuple[str, np.ndarray]]) -> None:
+        epoch = int(line["epoch"])
+        scalars = {
+            "train/loss": line["train_loss"],
+            "train/lr": line["lr"],
+            "time/epoch_seconds": line["seconds"],
+            **scalar_values(line.get("val") or {}, "val"),
+        }
+        for tag, value in scalars.items():
+            if _number(value) and math.isfinite(float(value)):
+                self.writer.add_scalar(tag, float(value), epoch)
+        for tag, picture in pictures:
+            self.writer.add_image(f"preview/{tag}", picture, epoch, dataformats="HWC")
+        self.writer.flush()
+
+    def close(self) -> None:
+        self.writer.close()
+
+
 def init_weights(model: nn.Module, checkpoint: str) -> None:
     """Load `checkpoint`'s weights into `model` (fine-tuning); the shapes must agree."""
     load_weights(model, load_checkpoint(checkpoint)["state_dict"], checkpoint)
@@ -223,6 +317,8 @@ class Engine:
         # One writer per run folder: a second `train --resume` of the same run is refused.
         lock = folder_lock(self.paths.root) if self.dist.is_main else contextlib.nullcontext()
         try:
+            if self.train_config.get("tensorboard"):
+                summary_writer_class()  # every rank, before anything is written
             with lock:
                 return self._fit(resume)
         finally:
@@ -254,7 +350,39 @@ class Engine:
         # the run folder only once the model and data are known to work: a mistake leaves none
         if not resume and self.dist.is_main:
             self._start_run_dir()
-        barrier(self.dist)
+        board = None
+        if self.train_config.get("tensorboard") and self.dist.is_main and start_epoch < len(plan):
+            images = int(self.train_config.get("tensorboard_images") or 0)
+            board = _Board(self.paths.tensorboard, start_epoch + 1, images)
+        try:
+            barrier(self.dist)
+            return self._epochs(
+                model,
+                optimizer,
+                scaler,
+                (train_set, val_set),
+                plan,
+                (start_epoch, step, best),
+                board,
+            )
+        finally:
+            if board is not None:
+                board.close()
+
+    def _epochs(
+        self,
+        model: nn.Module,
+        optimizer: torch.optim.Optimizer,
+        scaler: torch.amp.GradScaler,
+        datasets: tuple[Dataset, Dataset | None],
+        plan: list[tuple[int, Mapping[str, Any]]],
+        start: tuple[int, int, float | None],
+        board: _Board | None,
+    ) -> dict[str, Any]:
+        """The epochs from `start` (epoch, step, best value) to the end of `plan`."""
+        seed = int(self.train_config["seed"])
+        train_set, val_set = datasets
+        start_epoch, step, best = start
         last_line: dict[str, Any] = {}
         wrapped: nn.Module = model
         current_phase = None
@@ -280,6 +408,8 @@ class Engine:
             if val_set is not None:
                 line["val"] = self._validate(model, val_set, int(phase["batch_size"]))
             line["seconds"] = time.perf_counter() - started
+            if board is not None:  # before the checkpoint: a kill between the two is purged
+                board.log(line, self._preview(model, val_set, board.images))
             best = self._end_epoch(model, optimizer, scaler, line, epoch + 1, step, best)
             last_line = line
         return last_line
@@ -407,6 +537,24 @@ class Engine:
             self.device,
         )
         return float(sums["loss"][0] / max(int(sums["count"][0]), 1)), step
+
+    @torch.no_grad()
+    def _preview(
+        self, model: nn.Module, dataset: Dataset | None, count: int
+    ) -> list[tuple[str, np.ndarray]]:
+        """The task's preview pictures of the first `count` validation items (none without a
+        ``preview`` method, a validation set or a count)."""
+        preview = getattr(self.task, "preview", None)
+        if preview is None or dataset is None or count < 1 or len(dataset) == 0:
+            return []
+        model.eval()
+        items = Subset(dataset, range(min(count, len(dataset))))
+        # a generator of its own: the global random state stays as training left it
+        loader = DataLoader(items, batch_size=len(items), generator=torch.Generator())
+        batch = next(iter(loader))
+        with torch.autocast("cuda", dtype=torch.float16, enabled=self.amp):
+            pictures = preview(model, batch, self.device)
+        return [(str(tag), np.ascontiguousarray(picture, np.uint8)) for tag, picture in pictures]
 
     @torch.no_grad()
     def _validate(self, model: nn.Module, dataset: Dataset, batch_size: int) -> dict[str, Any]:

@@ -205,6 +205,19 @@ def training_view_grasps(source: Sequence[Any], data: Mapping[str, Any]) -> np.n
     return np.concatenate(parts)
 
 
+def view_pictures(inputs: torch.Tensor, names: str) -> list[np.ndarray]:
+    """H×W×3 uint8 pictures of N×C×S×S network inputs (`network_input`'s channels for
+    `names`): the RGB channels, or the depth channel in grey when there are none."""
+    values = inputs.detach().float().cpu().numpy()
+    has_depth = names in ("depth", "rgbd", "rgbd-mask")
+    if "rgb" in names:
+        first = 1 if has_depth else 0
+        rgb = (values[:, first : first + 3].transpose(0, 2, 3, 1) + 0.5) * 255.0
+    else:
+        rgb = np.repeat((values[:, 0, :, :, None] + 1.0) * 127.5, 3, axis=3)
+    return list(np.clip(rgb, 0, 255).round().astype(np.uint8))
+
+
 class GraspTargets:
     """A batch's targets: maps (N×4×S×S) or anchor targets (a dict of batched
     `encode_grasps` arrays), ground truth (N×MAX×5, NaN-padded), matrices."""
@@ -383,6 +396,37 @@ class GraspTask:
             ),
             targets,
         )
+
+    def preview(
+        self, model: nn.Module, batch: Any, device: torch.device
+    ) -> list[tuple[str, np.ndarray]]:
+        """Per item of `batch` (validation items, in the network's view): the view with its
+        ground-truth grasps | the view with the top predicted grasp | the predicted quality
+        map (grasp-map networks; anchor detectors have none)."""
+        import cv2
+
+        from semgrasp.datasets.visualise import draw_grasps
+        from semgrasp.geometry import transform_grasps
+
+        outputs, targets = self.forward(model, batch, device)
+        identity = np.repeat(np.eye(3)[None], len(targets), axis=0)  # grasps in view pixels
+        predicted = decode_outputs(
+            outputs,
+            identity,
+            anchor_grid=self.anchor_grid,
+            width_scale=float(self.config["data"]["width_scale"]),
+        )
+        views = view_pictures(batch["input"], str(self.config["data"]["inputs"]))
+        pictures = []
+        for k, view in enumerate(views):
+            truth = transform_grasps(targets.ground_truth(k), targets.matrices[k].numpy())
+            panels = [draw_grasps(view, truth), draw_grasps(view, predicted[k][0])]
+            if self.anchor_grid is None:
+                quality = np.clip(outputs[k, 0].detach().float().cpu().numpy(), 0.0, 1.0)
+                heat = cv2.applyColorMap(np.round(quality * 255).astype(np.uint8), cv2.COLORMAP_JET)
+                panels.append(cv2.cvtColor(heat, cv2.COLOR_BGR2RGB))
+            pictures.append((str(k), np.concatenate(panels, axis=1)))
+        return pictures
 
     def checkpoint_fields(self) -> dict[str, Any]:
         data = self.config["data"]

@@ -46,6 +46,21 @@ def host_facts() -> dict[str, Any]:
     }
 
 
+def device_facts(device: Any) -> dict[str, Any]:
+    """Where a command ran its networks: the torch device (``cpu``, ``cuda:0``), its name
+    (the GPU model, else the CPU architecture) and torch's thread count. Imports torch."""
+    import torch
+
+    where = torch.device(device)
+    return {
+        "device": str(where),
+        "device_name": torch.cuda.get_device_name(where)
+        if where.type == "cuda"
+        else platform.processor() or platform.machine(),
+        "threads": torch.get_num_threads(),
+    }
+
+
 def make_record(kind: str, **fields: Any) -> dict[str, Any]:
     record: dict[str, Any] = {
         "kind": kind,

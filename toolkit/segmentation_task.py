@@ -196,6 +196,35 @@ class SegmentationTask:
     def update_metric(self, metric: Any, outputs: torch.Tensor, targets: torch.Tensor) -> None:
         metric.update(outputs.argmax(1), targets)
 
+    def preview(
+        self, model: nn.Module, batch: Any, device: torch.device
+    ) -> list[tuple[str, np.ndarray]]:
+        """Per item of `batch` (validation items, the network's view): image | ground-truth
+        class map | predicted class map, in VOC colours (the padding's 255 in its void colour)."""
+        from semgrasp.datasets.segmentation_dataset import IMAGENET_MEAN, IMAGENET_STD
+        from semgrasp.datasets.voc import voc_colormap
+
+        outputs, targets = self.forward(model, batch, device)
+        predicted = outputs.float().argmax(1).cpu().numpy()
+        truth = targets.cpu().numpy()
+        images = batch[0].float().numpy().transpose(0, 2, 3, 1) * IMAGENET_STD + IMAGENET_MEAN
+        images = np.clip(images * 255.0, 0, 255).round().astype(np.uint8)
+        colours = voc_colormap()
+        return [
+            (
+                str(k),
+                np.concatenate(
+                    [
+                        image,
+                        colours[np.clip(truth[k], 0, 255)],
+                        colours[np.clip(predicted[k], 0, 255)],
+                    ],
+                    axis=1,
+                ),
+            )
+            for k, image in enumerate(images)
+        ]
+
     def checkpoint_fields(self) -> dict[str, Any]:
         return {
             "task": self.name,

@@ -205,3 +205,17 @@ def test_a_flipped_bit_in_a_checkpoint_is_refused(tmp_path, voc, capsys):
         capsys,
         f"{path}: checksum mismatch (the file is corrupt or was modified)",
     )
+
+
+def test_tensorboard_without_its_package_says_what_to_install(
+    tmp_path, voc, clutter, monkeypatch, capsys
+):
+    monkeypatch.setitem(sys.modules, "torch.utils.tensorboard", None)  # as if not installed
+    runs = tmp_path / "runs"
+    for kind, data in (("seg", voc), ("grasp", clutter), ("det", clutter)):
+        _fails_cleanly(
+            ["train", kind, "--data", str(data), "--runs-dir", str(runs), "--tensorboard"],
+            capsys,
+            "pip install 'semgrasp[tensorboard]'",
+        )
+    assert not runs.exists() or not any(runs.iterdir())

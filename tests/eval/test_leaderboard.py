@@ -25,12 +25,8 @@ from typing import Any
 import pytest
 
 from semgrasp.errors import DataError
-from semgrasp.eval.leaderboard import (
-    LoadedRecord,
-    build_leaderboard,
-    collect_records,
-    load_references,
-)
+from semgrasp.eval.leaderboard import build_leaderboard, load_references
+from semgrasp.eval.record_frame import collect_records
 from semgrasp.eval.record_metrics import METRICS, metric_value
 from semgrasp.eval.report_writer import (
     render_html,
@@ -39,6 +35,7 @@ from semgrasp.eval.report_writer import (
     table_csv,
     write_report,
 )
+from semgrasp.eval.result_rows import LoadedRecord
 
 DATA = Path(__file__).resolve().parents[1] / "data"
 RECORDS = DATA / "records"
@@ -54,7 +51,10 @@ def _board(paths=(RECORDS,)):
 def test_markdown_and_csv_match_the_goldens(tmp_path):
     written = write_report(_board(), tmp_path, plots=False)
     golden = sorted(p.name for p in GOLDEN.iterdir() if p.suffix in (".md", ".csv"))
-    assert golden == sorted(n for n in written if n.endswith((".md", ".csv")))
+    # results.csv holds each record's path on this machine: tests/eval/test_record_frame.py
+    assert golden == sorted(
+        n for n in written if n.endswith((".md", ".csv")) and n != "results.csv"
+    )
     for name in golden:
         assert (tmp_path / name).read_text() == (GOLDEN / name).read_text(), name
 
@@ -240,7 +240,7 @@ def test_speed_joins_only_the_same_builder_options(tmp_path):
         copy["models"][0].update(model="deeplabv3plus", label=name, options=options, params=params)
         (tmp_path / f"bench-{name}.json").write_text(json.dumps(copy))
     (row,) = {t.key: t for t in _board([tmp_path]).tables}["segmentation"].rows
-    assert row["params_m"] == 5.0 and "bench-mobile.json" in row["speed_input"]
+    assert row["params_m"] == 5.0 and "bench-mobile.json" in row["speed"]
 
 
 def _record_with(tmp_path: Path, source: str, name: str = "bad.json", **fields) -> Path:
@@ -413,5 +413,5 @@ def test_csv_quotes_text_that_would_run_as_a_formula(tmp_path):
     text = (tmp_path / "out" / "segmentation.csv").read_text()
     (row,) = csv.DictReader(io.StringIO(text))
     assert row["method"] == '\'=HYPERLINK("http://t.example")'
-    assert row["data"] == "'\tx / val" and row["record"] == "'-2+3+cmd.json"
+    assert row["data_split"] == "'\tx / val" and row["record"] == "'-2+3+cmd.json"
     assert row["miou"] == "-0.25" and row["images"] == "60"  # numbers as they are

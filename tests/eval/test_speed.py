@@ -24,24 +24,43 @@ def test_flops_and_parameters_of_a_known_convolution():
 
 def test_candidates_alternate_and_every_iteration_is_recorded():
     calls = []
-    candidates = [
-        Candidate(
-            name, lambda n=name: calls.append(("net", n)), lambda n=name: calls.append(("e2e", n))
+
+    def stages(name):
+        return Candidate(
+            name,
+            lambda: calls.append(("prepare", name)),
+            lambda _: calls.append(("net", name)),
+            lambda _: calls.append(("finish", name)),
         )
-        for name in ("a", "b")
-    ]
+
     synced = []
     result = time_alternately(
-        candidates, batch=2, warmup=1, iterations=4, synchronize=lambda: synced.append(1)
+        [stages("a"), stages("b")],
+        batch=2,
+        warmup=1,
+        iterations=4,
+        synchronize=lambda: synced.append(1),
     )
     timed = [name for mode, name in calls if mode == "net"][2:]  # after the warm-up pair
     assert timed == ["a", "b", "b", "a", "a", "b", "b", "a"]  # rotating order
+    # every call runs its three stages in order: network time is measured inside end to end
+    assert [mode for mode, _ in calls[:3]] == ["prepare", "net", "finish"]
     assert set(result) == {"a", "b"}
     for stats in result["a"].values():
         assert stats["iterations"] == 4
         assert stats["fps"] == 2 / stats["median_s"]
         assert stats["p90_s"] >= stats["median_s"] >= stats["min_s"]
-    assert len(synced) >= 2 * 2 * 4 * 2  # around every timed call
+    assert len(synced) >= 2 * 4 * 4  # around every timed stage
+
+
+def test_end_to_end_can_never_be_faster_than_its_network_stage():
+    import time
+
+    slow_network = Candidate("n", lambda: None, lambda _: time.sleep(0.002), lambda _: None)
+    result = time_alternately([slow_network], batch=1, warmup=0, iterations=5)["n"]
+    for stat in ("median_s", "min_s", "p90_s", "mean_s"):
+        assert result["end_to_end"][stat] >= result["network"][stat]
+    assert result["end_to_end"]["fps"] <= result["network"]["fps"]
 
 
 def test_normalise_matches_the_model_input_convention():
@@ -69,6 +88,9 @@ def test_benchmark_record_fields_and_ratio():
     assert "torch" in fields["environment"]["versions"]
     first, second = fields["models"]
     assert first["params"] > second["params"]  # CBAM and AFFM add parameters
+    for model in fields["models"]:
+        timing = model["timing"]
+        assert timing["end_to_end"]["fps"] <= timing["network"]["fps"]
     assert (
         fields["ratio"]["network"]
         == first["timing"]["network"]["fps"] / second["timing"]["network"]["fps"]

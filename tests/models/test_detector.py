@@ -64,3 +64,22 @@ def test_ssdlite_learns_easy_scenes_from_scratch(tmp_path):
     boxes, labels = sample_boxes(val[0])
     best = detector.best_box(val[0].image, CLASSES[labels[0]])
     assert best is not None
+
+
+def test_preview_draws_truth_and_detections():
+    """The TensorBoard previews: the network's input with its boxes | with the detections."""
+    from torch.utils.data import DataLoader
+
+    config = detection_config("quick", ["model.options={size: 96, width_mult: 0.5}"])
+    scenes = [make_scene(i) for i in range(2)]
+    task = DetectionTask(config, train_source=scenes, val_source=scenes, class_names=CLASSES)
+    torch.manual_seed(0)
+    model = task.build_model().eval()
+    batch = next(iter(DataLoader(task.val_dataset(), batch_size=2)))
+    with torch.no_grad():
+        pictures = task.preview(model, batch, torch.device("cpu"))
+    assert [tag for tag, _ in pictures] == ["0", "1"]
+    picture = pictures[0][1]
+    assert picture.shape == (96, 2 * 96, 3) and picture.dtype == np.uint8
+    plain = np.round(batch["image"][0].numpy().transpose(1, 2, 0) * 255).astype(np.uint8)
+    assert (picture[:, :96] != plain).any()  # the ground-truth box is drawn

@@ -80,16 +80,20 @@ def progress_bar(description: str, *, quiet: bool = False) -> Iterator[Callable[
 
 def training_config(args: Any, load: Callable[..., dict[str, Any]]) -> dict[str, Any]:
     """A `train …` command's config: with ``--resume`` the saved ``runs/<name>/config.yaml``,
-    else ``--recipe``; ``KEY=VALUE`` overrides applied. `load` is the task's config loader
-    (``load(recipe, overrides)`` / ``load(saved=…, overrides=…)``)."""
+    else ``--recipe``; ``KEY=VALUE`` overrides applied; ``--tensorboard`` turns on
+    ``train.tensorboard`` (a resumed run started with it keeps it without the flag). `load` is
+    the task's config loader (``load(recipe, overrides)`` / ``load(saved=…, overrides=…)``)."""
     if args.resume:
         if not args.name:
             raise SemgraspError("--resume needs the --name of the run to continue")
         saved = Path(args.runs_dir) / args.name / "config.yaml"
-        return load(saved=saved, overrides=args.overrides)
-    config = load(args.recipe, args.overrides)
-    if getattr(args, "init", None):
-        config["train"]["init"] = str(args.init)
+        config = load(saved=saved, overrides=args.overrides)
+    else:
+        config = load(args.recipe, args.overrides)
+        if getattr(args, "init", None):
+            config["train"]["init"] = str(args.init)
+    if getattr(args, "tensorboard", False):
+        config["train"]["tensorboard"] = True
     return config
 
 
@@ -99,6 +103,16 @@ def add_init_option(parser: Any) -> None:
         "--init",
         metavar="CKPT",
         help="start from this checkpoint's weights, e.g. zoo:grconvnet (fine-tuning)",
+    )
+
+
+def add_tensorboard_option(parser: Any) -> None:
+    """``--tensorboard``: the run also writes TensorBoard event files (`training_config`)."""
+    parser.add_argument(
+        "--tensorboard",
+        action="store_true",
+        help="also write TensorBoard event files to runs/<name>/tensorboard/ "
+        "(train.tensorboard: true; needs pip install 'semgrasp[tensorboard]')",
     )
 
 

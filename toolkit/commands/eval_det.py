@@ -32,7 +32,7 @@ def run(args: argparse.Namespace) -> int:
     from semgrasp.distributed import pick_device
     from semgrasp.errors import SemgraspError
     from semgrasp.models.detector import Detector
-    from semgrasp.records import make_record, write_record
+    from semgrasp.records import device_facts, make_record, write_record
 
     args.device = str(pick_device(args.device))  # auto: a GPU when there is one
 
@@ -63,6 +63,7 @@ def run(args: argparse.Namespace) -> int:
     )
     record = make_record(
         "eval.det",
+        device=device_facts(args.device),
         checkpoint=str(args.checkpoint),
         data=str(args.data),
         split=args.split,

@@ -97,7 +97,7 @@ def run(args: argparse.Namespace) -> int:
     from semgrasp.distributed import pick_device
     from semgrasp.errors import SemgraspError
     from semgrasp.eval.grasp_eval import evaluate_grasp_net
-    from semgrasp.records import make_record, write_record
+    from semgrasp.records import device_facts, make_record, write_record
     from semgrasp.task_grasp_pipeline import GraspNet
 
     args.device = str(pick_device(args.device))  # auto: a GPU when there is one
@@ -166,6 +166,7 @@ def run(args: argparse.Namespace) -> int:
     legacy = any(r["legacy_gt_crop"] for r in results)
     record = make_record(
         "eval.grasp",
+        device=device_facts(args.device),
         checkpoints=[str(c) for c in checkpoints],
         same_checkpoint_all_folds=len(checkpoints) == 1 and len(folds) > 1,
         model=saved["builder"],

@@ -37,7 +37,7 @@ def run(args: argparse.Namespace) -> int:
     from semgrasp.eval.segmentation_plot import plot_confusion
     from semgrasp.image_io import write_image
     from semgrasp.models.segmenter import Segmenter
-    from semgrasp.records import make_record, write_record
+    from semgrasp.records import device_facts, make_record, write_record
     from semgrasp.segmentation_task import score_segmenter
 
     checkpoint_path = Path(args.checkpoint)
@@ -59,7 +59,8 @@ def run(args: argparse.Namespace) -> int:
             f"{len(source.class_names())} classes, but the checkpoint has {len(classes)}",
         )
     size = int(chosen or checkpoint.get("input_size") or 512)
-    segmenter = Segmenter.from_model(model, size, pick_device(args.device))
+    device = pick_device(args.device)
+    segmenter = Segmenter.from_model(model, size, device)
     saver = None
     if args.save_predictions:
         folder = Path(args.save_predictions)
@@ -78,6 +79,7 @@ def run(args: argparse.Namespace) -> int:
     plot_confusion(metric.compute()["confusion"], classes, plot)
     record = make_record(
         "eval.seg",
+        device=device_facts(device),
         checkpoint=str(checkpoint_path),
         model=checkpoint["builder"],
         model_options=checkpoint.get("model_options", {}),

@@ -84,7 +84,7 @@ def run(args: argparse.Namespace) -> int:
     from semgrasp.distributed import pick_device
     from semgrasp.errors import SemgraspError
     from semgrasp.eval.task_grasp import evaluate_task_grasp
-    from semgrasp.records import write_record
+    from semgrasp.records import device_facts, write_record
     from semgrasp.sim.grasp_methods import box_crop_method
     from semgrasp.task_grasp_pipeline import GraspNet, TaskGraspPipeline, load_segmenter
 
@@ -220,6 +220,7 @@ def run(args: argparse.Namespace) -> int:
     )
     table_path = Path(args.table) if args.table else out.with_suffix(".md")
     record = metric.record(
+        device=device_facts(args.device),
         data=str(args.data),
         split=args.split,
         images=len(source),

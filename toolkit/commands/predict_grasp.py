@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import textwrap
 from pathlib import Path
 
 
@@ -66,42 +67,130 @@ def read_depth_map(path: Path, max_pixels: int | None):
     return read_depth(path, max_pixels=max_pixels)
 
 
-def write_figure(path: Path, rgb, result) -> None:
-    """The paper's Fig. 10 panels: quality, angle, width (network view) and the grasp drawn."""
-    import matplotlib
+def write_figure(path: Path, rgb, result, *, width_scale: float | None = None) -> None:
+    """Write `grasp_figure` to `path` (PNG)."""
+    from semgrasp.datasets.visualise import save_figure
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    save_figure(grasp_figure(rgb, result, width_scale=width_scale), path)
+
+
+def _extend(data, low: float, high: float) -> str:
+    """The colour bar's arrows: which ends the data runs past."""
+    below, above = bool((data < low).any()), bool((data > high).any())
+    return {(False, False): "neither", (True, False): "min", (False, True): "max"}.get(
+        (below, above), "both"
+    )
+
+
+def grasp_figure(rgb, result, *, width_scale: float | None = None):
+    """The paper's Fig. 10 panels: quality, angle and width maps, and the grasp drawn.
+
+    The maps are the pipeline's (`GraspResult.maps`), in the network's S×S view: quality
+    (0–1, the network's output; the bar's arrows mark values past an end), the closing angle
+    θ in degrees (−90°..90°, conventions.md's [−π/2, π/2), on a cyclic colour map since θ is
+    taken modulo 180°) and the gripper opening in pixels of the view as the pipeline decodes
+    it (the width output × `width_scale`). The network's width head is a plain convolution,
+    so an undertrained network can output negative widths: the opening's bar runs from 0 px
+    to the map's maximum, never reversed, and pixels below 0 are drawn magenta with the bar's
+    arrow and title saying so. The last panel is the image with the best grasp (rectangle,
+    jaw edges), the pixels kept (the target's mask) and the network's view outlined.
+    Panels whose map the network does not make (an anchor network has none) are left out.
+    """
+    import matplotlib as mpl
     import numpy as np
+    from matplotlib.lines import Line2D
 
-    from semgrasp.atomic import atomic_path
+    from semgrasp.datasets.visualise import (
+        JAW_COLOUR,
+        fit_figure,
+        grasp_legend_handles,
+        new_figure,
+    )
     from semgrasp.geometry import to_corners
 
-    figure, axes = plt.subplots(1, 4, figsize=(13, 3.4))
-    panels = (
-        ("quality", "magma", (0, 1)),
-        ("angle", "hsv", (-np.pi / 2, np.pi / 2)),
-        ("width", "viridis", (0, None)),
-    )
-    for axis, (name, cmap, (low, high)) in zip(axes, panels, strict=False):
-        if name in result.maps:
-            shown = axis.imshow(result.maps[name], cmap=cmap, vmin=low, vmax=high)
-            figure.colorbar(shown, ax=axis, fraction=0.046)
-        axis.set_title({"angle": "angle (rad)", "width": "width (px)"}.get(name, name))
-    axes[3].imshow(rgb)
+    names = [name for name in ("quality", "angle", "width") if name in result.maps]
+    figure = new_figure(3.3 * len(names) + 3.9, 3.6)
+    axes = np.atleast_1d(figure.subplots(1, len(names) + 1))
+    for axis, name in zip(axes, names, strict=False):
+        data = np.asarray(result.maps[name], dtype=np.float64)
+        view = f"{data.shape[1]}×{data.shape[0]} network view"
+        ticks = None
+        if name == "quality":
+            cmap, low, high = "magma", 0.0, 1.0
+            title, label = f"grasp quality\n{view}", "quality (0 to 1)"
+        elif name == "angle":
+            data = np.degrees(data)
+            cmap, low, high, ticks = "twilight", -90.0, 90.0, [-90, -45, 0, 45, 90]
+            title, label = f"closing angle θ\n{view}", "θ (degrees, counter-clockwise from +x)"
+        else:
+            top = float(np.nanmax(data)) if np.isfinite(data).any() else 0.0
+            low = 0.0
+            high = top if top > 0 else float(width_scale or 150.0)
+            cmap = mpl.colormaps["viridis"].with_extremes(under="magenta")
+            label = (
+                f"opening (px) = width output × {width_scale:g}" if width_scale else "opening (px)"
+            )
+            negative = float((data < 0).mean())
+            title = f"gripper opening\n{view}"
+            if negative:
+                share = f"{negative:.0%}" if negative >= 0.01 else "< 1%"
+                title = f"gripper opening, {view}\nmagenta: decoded < 0 ({share} of pixels)"
+        shown = axis.imshow(data, cmap=cmap, vmin=low, vmax=high, interpolation="nearest")
+        bar = figure.colorbar(
+            shown, ax=axis, fraction=0.046, pad=0.03, extend=_extend(data, low, high)
+        )
+        bar.set_label(label, fontsize=8)
+        bar.ax.tick_params(labelsize=8)
+        if ticks is not None:
+            bar.set_ticks(ticks)
+        axis.set_title(title, fontsize=10)
+    image_axis = axes[-1]
+    image_axis.imshow(rgb)
+    handles = []
+    if result.mask is not None and result.mask.any():
+        image_axis.contour(result.mask, levels=[0.5], colors="yellow", linewidths=0.8)
+        handles.append(Line2D([], [], color="yellow", linewidth=1, label="pixels kept (mask)"))
+    matrix = result.maps.get("matrix")
+    if matrix is not None and names:
+        side_y, side_x = np.shape(result.maps[names[0]])
+        corners = np.array(
+            [[-0.5, -0.5, 1], [side_x - 0.5, -0.5, 1], [side_x - 0.5, side_y - 0.5, 1]]
+            + [[-0.5, side_y - 0.5, 1], [-0.5, -0.5, 1]]
+        )
+        outline = corners @ np.linalg.inv(np.asarray(matrix, dtype=np.float64)).T
+        image_axis.plot(outline[:, 0], outline[:, 1], color="black", linestyle="--", lw=0.8)
+        handles.append(
+            Line2D([], [], color="black", linestyle="--", lw=0.8, label="network view (maps)")
+        )
     if result.grasp is not None:
         corners = to_corners(result.grasp[None])[0]
         closed = np.vstack([corners, corners[:1]])
-        axes[3].plot(closed[:, 0], closed[:, 1], "r-", linewidth=1.5)
-        axes[3].set_title(f"grasp (quality {result.quality:.2f})")
+        rectangle, jaws = grasp_legend_handles()
+        image_axis.plot(closed[:, 0], closed[:, 1], color=rectangle.get_color(), lw=1.5)
+        for start, end in ((1, 2), (3, 0)):
+            image_axis.plot(*corners[[start, end]].T, color=np.divide(JAW_COLOUR, 255), lw=2.5)
+        rectangle.set_label(f"best grasp (quality {result.quality:.2f})")
+        handles = [rectangle, jaws, *handles]
+        image_axis.set_title("best grasp on the image", fontsize=10)
     else:
-        axes[3].set_title("no grasp")
+        image_axis.set_title(textwrap.fill(str(result.reason or "no grasp"), 40), fontsize=9)
+    height, width = np.shape(rgb)[:2]
+    image_axis.set_xlim(-0.5, width - 0.5)
+    image_axis.set_ylim(height - 0.5, -0.5)
+    if handles:
+        image_axis.legend(
+            handles=handles,
+            loc="upper center",
+            bbox_to_anchor=(0.5, -0.01),
+            ncol=2,
+            frameon=False,
+            fontsize=8,
+            handlelength=1.5,
+            columnspacing=0.8,
+        )
     for axis in axes:
-        axis.axis("off")
-    figure.tight_layout()
-    with atomic_path(path) as temporary:
-        figure.savefig(temporary, dpi=100)
-    plt.close(figure)
+        axis.set_axis_off()
+    return fit_figure(figure)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -160,7 +249,9 @@ def run(args: argparse.Namespace) -> int:
                 "legacy_gt_crop": pipeline.grasp_net.legacy_gt_crop,
             },
         )
-        write_figure(target.with_suffix(".png"), rgb, result)
+        write_figure(
+            target.with_suffix(".png"), rgb, result, width_scale=pipeline.grasp_net.view.width_scale
+        )
         found = (
             str(result.reason)
             if result.grasp is None

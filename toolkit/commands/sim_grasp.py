@@ -67,7 +67,7 @@ def run(args: argparse.Namespace) -> int:
     from semgrasp.commands.sim_options import calibration_options, check_run_options
     from semgrasp.errors import SemgraspError
     from semgrasp.image_io import write_image
-    from semgrasp.records import make_record, write_record
+    from semgrasp.records import device_facts, make_record, write_record
     from semgrasp.sim.grasp_methods import METHODS, option_flag
     from semgrasp.sim.grasp_trials import GraspSettings, run_grasp_trials
 
@@ -111,7 +111,7 @@ def run(args: argparse.Namespace) -> int:
             **calibration_options(args),
         )
     out = Path(args.out)
-    write_record(out, make_record("sim.grasp", **record))
+    write_record(out, make_record("sim.grasp", device=device_facts("cpu"), **record))
     if figure is not None:
         write_image(out.with_name(f"{out.stem}_grasps.png"), figure)
     low, high = record["success_rate_ci95"]

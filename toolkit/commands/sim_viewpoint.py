@@ -55,7 +55,7 @@ def run(args: argparse.Namespace) -> int:
     from semgrasp.commands.sim_options import calibration_options, check_run_options
     from semgrasp.errors import SemgraspError
     from semgrasp.image_io import write_image
-    from semgrasp.records import make_record, write_record
+    from semgrasp.records import device_facts, make_record, write_record
     from semgrasp.sim.viewpoint_trials import ViewpointSettings, run_viewpoint_trials
 
     shard, size = check_run_options(args)
@@ -88,7 +88,7 @@ def run(args: argparse.Namespace) -> int:
     for index, figure in figures.items():
         write_image(folder / f"trial_{index:05d}.png", figure)
     record["figures"] = {str(i): str(folder / f"trial_{i:05d}.png") for i in figures}
-    write_record(out, make_record("sim.viewpoint", **record))
+    write_record(out, make_record("sim.viewpoint", device=device_facts("cpu"), **record))
     low, high = record["success_rate_ci95"]
     steps = record["steps"]["mean"]
     Console().print(

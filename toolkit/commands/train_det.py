@@ -7,9 +7,10 @@ from pathlib import Path
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
-    from semgrasp.commands.arguments import add_init_option
+    from semgrasp.commands.arguments import add_init_option, add_tensorboard_option
 
     add_init_option(parser)
+    add_tensorboard_option(parser)
     parser.add_argument("--data", help="clutter folder (semgrasp synth)")
     parser.add_argument("--recipe", default="quick", help="shipped recipe (quick) or a YAML file")
     parser.add_argument("--name", help="run name: runs/<name>/ (default: model and UTC time)")
@@ -41,5 +42,6 @@ def run(args: argparse.Namespace) -> int:
     check_training_config(config, "detection", "train det")
     run_dir = run_directory(args, config)
     Engine(config, DetectionTask(config), run_dir).fit(resume=args.resume)
-    print(f"run: {run_dir}  (checkpoints/last.pt, checkpoints/best.pt, metrics.jsonl)")
+    board = ", tensorboard/" if config["train"]["tensorboard"] else ""
+    print(f"run: {run_dir}  (checkpoints/last.pt, checkpoints/best.pt, metrics.jsonl{board})")
     return 0

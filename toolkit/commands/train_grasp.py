@@ -7,9 +7,10 @@ from pathlib import Path
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
-    from semgrasp.commands.arguments import add_init_option
+    from semgrasp.commands.arguments import add_init_option, add_tensorboard_option
 
     add_init_option(parser)
+    add_tensorboard_option(parser)
     parser.add_argument("--data", help="clutter folder (semgrasp synth) or Cornell folder")
     parser.add_argument("--format", choices=("clutter", "cornell"), help="default: the recipe's")
     parser.add_argument(
@@ -73,5 +74,6 @@ def run(args: argparse.Namespace) -> int:
     Engine(config, GraspTask(config), run_dir).fit(resume=args.resume)
     if data["legacy_gt_crop"]:
         print("note: validation used the legacy crop centred on the labels (--legacy-gt-crop)")
-    print(f"run: {run_dir}  (checkpoints/last.pt, checkpoints/best.pt, metrics.jsonl)")
+    board = ", tensorboard/" if config["train"]["tensorboard"] else ""
+    print(f"run: {run_dir}  (checkpoints/last.pt, checkpoints/best.pt, metrics.jsonl{board})")
     return 0

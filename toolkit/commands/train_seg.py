@@ -7,9 +7,10 @@ from pathlib import Path
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
-    from semgrasp.commands.arguments import add_init_option
+    from semgrasp.commands.arguments import add_init_option, add_tensorboard_option
 
     add_init_option(parser)
+    add_tensorboard_option(parser)
     parser.add_argument("--data", help="VOC segmentation folder (JPEGImages, SegmentationClass…)")
     parser.add_argument("--model", help="registered model name (default: the recipe's)")
     parser.add_argument(
@@ -49,5 +50,6 @@ def run(args: argparse.Namespace) -> int:
     run_dir = run_directory(args, config)
     task = SegmentationTask(config)
     Engine(config, task, run_dir).fit(resume=args.resume)
-    print(f"run: {run_dir}  (checkpoints/last.pt, checkpoints/best.pt, metrics.jsonl)")
+    board = ", tensorboard/" if config["train"]["tensorboard"] else ""
+    print(f"run: {run_dir}  (checkpoints/last.pt, checkpoints/best.pt, metrics.jsonl{board})")
     return 0
