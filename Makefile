@@ -48,6 +48,7 @@ test: setup
 lint: setup
 	$(VENV)/bin/ruff check .
 	$(VENV)/bin/ruff format --check .
+	$(PY) scripts/check_layers.py
 
 format: setup
 	$(VENV)/bin/ruff format .

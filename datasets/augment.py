@@ -1,6 +1,6 @@
 """Augmentation: one transform moves the image and everything annotated on it.
 
-A geometric augmentation is one 3×3 affine matrix (the convention of `semgrasp.geometry`:
+A geometric augmentation is one 3×3 affine matrix (the convention of `semgrasp.grasps.geometry`:
 homogeneous pixel coordinates, pixel centres at integers). The same matrix warps the image
 (bilinear), the depth map (nearest: depth is never blended across an object's edge), the
 semantic label map (nearest, padded with 255 = ignore), the instance masks and the instance
@@ -25,9 +25,9 @@ from typing import Any
 import cv2
 import numpy as np
 
+from semgrasp.core.errors import SemgraspError
 from semgrasp.datasets.sample import IGNORE_INDEX, Instance, Sample, as_grasps
-from semgrasp.errors import SemgraspError
-from semgrasp.geometry import (
+from semgrasp.grasps.geometry import (
     inside_image,
     rotation_matrix,
     scale_matrix,

@@ -17,8 +17,8 @@ from typing import Any
 
 import numpy as np
 
-from semgrasp.config import read_yaml
-from semgrasp.errors import DataError
+from semgrasp.core.config import read_yaml
+from semgrasp.core.errors import DataError
 
 DEFAULT_CATALOGUE = Path(__file__).with_name("catalogue.yaml")
 SHAPES = {

@@ -17,10 +17,10 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
+from semgrasp.core.errors import DataError, SemgraspError
 from semgrasp.datasets.convert import iter_samples, reader_state
 from semgrasp.datasets.formats import output_stem, reader_class
 from semgrasp.datasets.sample import DataWarning
-from semgrasp.errors import DataError, SemgraspError
 
 ERROR = "error"
 WARNING = "warning"

@@ -31,6 +31,9 @@ from typing import Any
 
 import numpy as np
 
+from semgrasp.core.errors import DataError
+from semgrasp.core.image_io import read_image_size
+from semgrasp.core.paths import resolve_data_path
 from semgrasp.datasets.coordinates import check_grasps, check_points, json_numbers
 from semgrasp.datasets.formats import Option, Reader, Writer, read_labels_file
 from semgrasp.datasets.image_output import write_sample_image
@@ -42,9 +45,6 @@ from semgrasp.datasets.sample import (
     Sample,
     as_grasps,
 )
-from semgrasp.errors import DataError
-from semgrasp.image_io import read_image_size
-from semgrasp.paths import resolve_data_path
 
 ANNOTATIONS = "annotations.json"
 
@@ -434,7 +434,7 @@ class COCOWriter(Writer):
         return {"files": [file_name], "image": image, "annotations": annotations}
 
     def finish(self, parts: list[tuple[str, dict[str, Any]]]) -> list[Path]:
-        from semgrasp.atomic import atomic_write_json
+        from semgrasp.core.atomic import atomic_write_json
 
         images, annotations = [], []
         for image_id, (_, part) in enumerate(parts, 1):

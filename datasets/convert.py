@@ -5,14 +5,14 @@ Format-agnostic: it knows only the `Reader` / `Writer` contract of `semgrasp.dat
 * Parallel: ``workers`` processes each read one item, write its files and then its *part*
   (what the aggregate files need) into the journal; at the end the main process lets the
   writer write its aggregate files from all parts.
-* Atomic: every file is written through `semgrasp.atomic`; a sample counts as converted only
+* Atomic: every file is written through `semgrasp.core.atomic`; a sample counts as converted only
   once its part is in the journal (``DEST/.semgrasp-convert/parts/``), which happens after all
   its files are in place.
 * Resumable: after a kill, ``resume=True`` removes stale temporary files, keeps the samples
   the journal lists and converts the rest; the result equals an uninterrupted run (writers
   are deterministic, aggregate files are written once from all parts in item order). The
   journal is deleted when the conversion finishes.
-* Safe: the destination is claimed with `semgrasp.ownership.output_folder` (one writer at a
+* Safe: the destination is claimed with `semgrasp.core.ownership.output_folder` (one writer at a
   time; a non-empty destination is refused unless ``resume``, or ``overwrite``, which deletes
   only what semgrasp wrote there); a destination that is, holds or lies inside the source is
   refused; item names that are not one plain, UTF-8 file name are skipped with the reason.
@@ -36,7 +36,9 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
-from semgrasp.atomic import atomic_write_json, remove_stale_temporaries
+from semgrasp.core.atomic import atomic_write_json, remove_stale_temporaries
+from semgrasp.core.errors import DataError, SemgraspError, printable
+from semgrasp.core.ownership import occupied, output_folder
 from semgrasp.datasets.formats import (
     CONTENTS,
     Reader,
@@ -47,8 +49,6 @@ from semgrasp.datasets.formats import (
     reader_class,
     writer_class,
 )
-from semgrasp.errors import DataError, SemgraspError, printable
-from semgrasp.ownership import occupied, output_folder
 
 JOURNAL = ".semgrasp-convert"
 Progress = Callable[[int, int], None]

@@ -60,8 +60,8 @@ def _baseline(source: Path, converted: Path, scratch: Path) -> float:
     import numpy as np
     from PIL import Image
 
+    from semgrasp.core.image_io import read_image, write_image
     from semgrasp.datasets.voc import write_palette_png
-    from semgrasp.image_io import read_image, write_image
 
     jobs = []
     for json_file in sorted(source.glob("*.json")):

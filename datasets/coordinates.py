@@ -20,7 +20,7 @@ from typing import Any
 
 import numpy as np
 
-from semgrasp.errors import DataError
+from semgrasp.core.errors import DataError
 
 # How far outside the image (in image sides) a coordinate may lie before it is absurd.
 OUTSIDE_SIDES = 16.0

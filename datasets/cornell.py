@@ -9,7 +9,7 @@ Files of one image ``<stem>`` (``pcd0100``), anywhere below the dataset folder:
 * ``<stem>.txt``: the point cloud (PCD v0.7 ASCII; fields include ``x y z index``, millimetres;
   pixel row = ``index // width``, column = ``index % width``; not every pixel present);
 * ``<stem>cpos.txt`` / ``<stem>cneg.txt``: positive / negative rectangles, four ``x y`` lines
-  each (pixels), ``p0 → p1`` the opening edge (`semgrasp.geometry.from_corners`);
+  each (pixels), ``p0 → p1`` the opening edge (`semgrasp.grasps.geometry.from_corners`);
 * ``processedData/z.txt`` (or ``z.txt``) in the dataset folder: image id, object id, category.
 
 Formats in the registry: ``cornell`` (depth from the TIFF when present), ``cornell-pcd`` (depth
@@ -27,12 +27,12 @@ from typing import Any
 
 import numpy as np
 
-from semgrasp.atomic import atomic_write_text
+from semgrasp.core.atomic import atomic_write_text
+from semgrasp.core.errors import DataError
+from semgrasp.core.image_io import read_depth, read_image_size, write_depth, write_image
 from semgrasp.datasets.coordinates import absurd_points
 from semgrasp.datasets.formats import Option, Reader, Writer
 from semgrasp.datasets.sample import BACKGROUND, DataWarning, Sample, as_grasps
-from semgrasp.errors import DataError
-from semgrasp.image_io import read_depth, read_image_size, write_depth, write_image
 
 IMAGE_SUFFIX = "r.png"
 DEPTH_SUFFIX = "d.tiff"
@@ -92,7 +92,7 @@ def read_rectangles(
         if absurd.any():
             index = int(np.flatnonzero(absurd)[0])
             check_points(corners[index], size=size, file=path, field=f"line {lines[4 * index]}")
-    from semgrasp.geometry import from_corners
+    from semgrasp.grasps.geometry import from_corners
 
     return from_corners(corners[finite], file=str(path))
 
@@ -108,7 +108,7 @@ def write_rectangles(path: str | os.PathLike[str], grasps: np.ndarray) -> None:
     Coordinates are written with 6 decimals (trailing zeros dropped), so a file written twice
     is byte-identical and a read gives the grasps back to 1e-6 pixels.
     """
-    from semgrasp.geometry import to_corners
+    from semgrasp.grasps.geometry import to_corners
 
     corners = to_corners(as_grasps(grasps, file=str(path)))
     lines = [f"{_format_number(x)} {_format_number(y)}" for x, y in corners.reshape(-1, 2)]

@@ -25,7 +25,7 @@ Reader (subclass `Reader`)
     result is cached on the reader, which is then sent to the workers).
     ``read(item) -> Sample``: one sample, or `DataError` naming file, field and reason. A
     reader never draws outside the image, never opens a file outside the dataset root, by a
-    path in the data or a symbolic link (`semgrasp.paths.resolve_data_path` for paths read
+    path in the data or a symbolic link (`semgrasp.core.paths.resolve_data_path` for paths read
     from data files, `Reader.confined` for the files it finds), never accepts a non-finite
     or absurd coordinate (`semgrasp.datasets.coordinates`) and reports recoverable oddities
     (clipped points, self-intersecting polygons) as `DataWarning`s in ``sample.warnings``.
@@ -37,7 +37,7 @@ Writer (subclass `Writer`)
     `OPTIONS` like a reader's; `max_pixels` is the limit for images it must decode).
     ``prepare()``: once, in the main process, before any sample (create folders).
     ``write(sample) -> dict``: in a worker process; writes this sample's own files, each
-    through `semgrasp.atomic` (so a kill leaves no half-written file), and returns a small
+    through `semgrasp.core.atomic` (so a kill leaves no half-written file), and returns a small
     JSON-serialisable *part* (the output paths it wrote under ``"files"``, plus whatever the
     aggregate files need: COCO annotations, split membership). Writing the same sample twice
     must give the same bytes (resume relies on it). Information the format cannot hold is
@@ -64,7 +64,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, ClassVar
 
-from semgrasp.errors import DataError, SemgraspError
+from semgrasp.core.errors import DataError, SemgraspError
 
 if TYPE_CHECKING:
     from semgrasp.datasets.sample import DataWarning, Sample
@@ -231,7 +231,7 @@ class Reader:
         """`path` (a file of the dataset about to be opened), unchanged when it, resolved with
         its symbolic links, lies inside `root` (default `self.root`); else `DataError`, unless
         the user passed ``--allow-outside-root``."""
-        from semgrasp.paths import data_file
+        from semgrasp.core.paths import data_file
 
         data_file(
             path, root=self.root if root is None else root, allow_escape=self.allow_outside_root
@@ -286,10 +286,10 @@ class Writer:
 
 
 def output_stem(reader: Reader, item: str) -> str:
-    """`reader.stem(item)` checked as an output file name (`semgrasp.paths.check_name`);
+    """`reader.stem(item)` checked as an output file name (`semgrasp.core.paths.check_name`);
     `DataError` too for an item whose path is not valid UTF-8 (it could not be recorded)."""
-    from semgrasp.errors import printable
-    from semgrasp.paths import check_name
+    from semgrasp.core.errors import printable
+    from semgrasp.core.paths import check_name
 
     if printable(item) != item:
         raise DataError(printable(item), None, "the path is not valid UTF-8; rename it")
@@ -330,7 +330,7 @@ def read_labels_file(path: str | Path) -> list[str]:
 
 def write_labels_file(path: str | Path, class_names: list[str]) -> None:
     """Write class names in the labelme layout: ``__ignore__``, ``_background_``, classes."""
-    from semgrasp.atomic import atomic_write_text
+    from semgrasp.core.atomic import atomic_write_text
     from semgrasp.datasets.sample import IGNORE
 
     atomic_write_text(path, "\n".join([IGNORE, *class_names]) + "\n")

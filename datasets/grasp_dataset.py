@@ -27,7 +27,7 @@ camera). With ``mask_mode="channel"`` the mask is an extra input channel instead
 
 **Items**: with ``mask_mode="none"`` one per image, targets all its grasps; with ``blank`` or
 ``channel`` one per instance that has grasps, targets that instance's grasps, masked by its
-ground-truth mask. Targets are `semgrasp.grasp_maps.grasp_maps` at the network size with the
+ground-truth mask. Targets are `semgrasp.grasps.grasp_maps.grasp_maps` at the network size with the
 view's width normalisation `ViewSettings.width_scale` (network pixels per unit of the width
 map), stored in the checkpoint and used again to decode.
 """
@@ -43,10 +43,10 @@ from typing import Any
 
 import numpy as np
 
+from semgrasp.core.errors import DataError, SemgraspError
 from semgrasp.datasets.sample import Sample, as_grasps
-from semgrasp.errors import DataError, SemgraspError
-from semgrasp.geometry import rotation_matrix, scale_matrix, translation_matrix
-from semgrasp.grasp_maps import DEFAULT_WIDTH_SCALE
+from semgrasp.grasps.geometry import rotation_matrix, scale_matrix, translation_matrix
+from semgrasp.grasps.grasp_maps import DEFAULT_WIDTH_SCALE
 
 INPUT_CHANNELS = {"depth": 1, "rgb": 3, "rgbd": 4, "rgbd-mask": 5}
 MASK_MODES = ("none", "blank", "channel")
@@ -103,7 +103,7 @@ def view_matrix(
 
 def grasps_to_image(grasps: np.ndarray, matrix: np.ndarray) -> np.ndarray:
     """Grasps from network pixels back to image pixels (`matrix` = image → network)."""
-    from semgrasp.geometry import transform_grasps
+    from semgrasp.grasps.geometry import transform_grasps
 
     return transform_grasps(as_grasps(grasps), np.linalg.inv(matrix))
 
@@ -269,8 +269,8 @@ class ClutterSource:
         return len(self.items)
 
     def __getitem__(self, index: int) -> Sample:
-        from semgrasp.image_io import read_depth
-        from semgrasp.paths import resolve_data_path
+        from semgrasp.core.image_io import read_depth
+        from semgrasp.core.paths import resolve_data_path
 
         sample = self.reader.read(self.items[index])
         depth_file = resolve_data_path(
@@ -379,7 +379,7 @@ class GraspDataset:
     ground truth in *image* pixels, NaN-padded), ``count``, ``matrix`` (image → network,
     3×3 float64) and ``index``. Training items are augmented from (seed, epoch, index).
 
-    With an `anchor_grid` (`semgrasp.grasp_anchors.AnchorGrid`; ``mask_mode="none"`` only)
+    With an `anchor_grid` (`semgrasp.grasps.grasp_anchors.AnchorGrid`; ``mask_mode="none"`` only)
     the targets are ``anchors`` instead of ``maps``: the `encode_grasps` arrays of the grasps
     wholly inside the view, each with its instance's class id (`grasp_class_ids`)."""
 
@@ -443,7 +443,7 @@ class GraspDataset:
         """The item of `index` from its `item_sample` parts (no file reading)."""
         import torch
 
-        from semgrasp.grasp_maps import grasp_maps
+        from semgrasp.grasps.grasp_maps import grasp_maps
 
         if len(grasps) > MAX_GRASPS:
             raise DataError(sample.source, "grasps", f"more than {MAX_GRASPS} grasps in one item")
@@ -481,8 +481,8 @@ class GraspDataset:
         """`encode_grasps` tensors of the item's grasps wholly inside the view."""
         import torch
 
-        from semgrasp.geometry import inside_image, transform_grasps
-        from semgrasp.grasp_anchors import encode_grasps
+        from semgrasp.grasps.geometry import inside_image, transform_grasps
+        from semgrasp.grasps.grasp_anchors import encode_grasps
 
         classes = grasp_class_ids(sample)
         moved = transform_grasps(as_grasps(grasps), matrix)

@@ -11,10 +11,10 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from semgrasp.atomic import atomic_write_bytes
+from semgrasp.core.atomic import atomic_write_bytes
+from semgrasp.core.errors import DataError
+from semgrasp.core.image_io import max_pixels_limit, write_image
 from semgrasp.datasets.sample import Sample
-from semgrasp.errors import DataError
-from semgrasp.image_io import max_pixels_limit, write_image
 
 JPEG_QUALITY = 95
 

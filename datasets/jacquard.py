@@ -20,12 +20,12 @@ from typing import Any
 
 import numpy as np
 
-from semgrasp.atomic import atomic_write_text
+from semgrasp.core.atomic import atomic_write_text
+from semgrasp.core.errors import DataError
+from semgrasp.core.image_io import read_depth, read_image, read_image_size, write_depth, write_image
 from semgrasp.datasets.coordinates import check_grasps
 from semgrasp.datasets.formats import Option, Reader, Writer
 from semgrasp.datasets.sample import BACKGROUND, DataWarning, Instance, Sample, as_grasps
-from semgrasp.errors import DataError
-from semgrasp.image_io import read_depth, read_image, read_image_size, write_depth, write_image
 
 RGB_SUFFIX = "_RGB.png"
 MASK_SUFFIX = "_mask.png"
@@ -58,7 +58,7 @@ def read_jacquard_grasps(path: str | os.PathLike[str]) -> np.ndarray:
     if not rows:
         return as_grasps(None)
     array = np.asarray(rows, dtype=np.float64)
-    from semgrasp.geometry import wrap_angle
+    from semgrasp.grasps.geometry import wrap_angle
 
     array[:, 2] = wrap_angle(-np.radians(array[:, 2]))
     return array

@@ -17,9 +17,10 @@ the visible instance per pixel in paint order (ignore and background shapes pain
 
 Grasps: ``oriented_rectangle`` shapes (unless ``oriented_rectangle_grasps=false``) and 4-point
 polygons whose label is one of ``grasp_labels`` become grasps through
-`semgrasp.geometry.from_corners` (``p0 → p1`` is the opening edge). A grasp joins the instance
-with its group_id, else the instance its rectangle overlaps most (among instances of its label
-when the label is a class), else the image. Labels in ``negative_grasp_labels`` are negatives.
+`semgrasp.grasps.geometry.from_corners` (``p0 → p1`` is the opening edge). A grasp joins the
+instance with its group_id, else the instance its rectangle overlaps most (among instances of
+its label when the label is a class), else the image. Labels in ``negative_grasp_labels`` are
+negatives.
 """
 
 from __future__ import annotations
@@ -34,7 +35,10 @@ from typing import Any
 
 import numpy as np
 
-from semgrasp.atomic import atomic_write_json
+from semgrasp.core.atomic import atomic_write_json
+from semgrasp.core.errors import DataError
+from semgrasp.core.image_io import read_image, read_image_size
+from semgrasp.core.paths import resolve_data_path
 from semgrasp.datasets.coordinates import check_points, json_numbers
 from semgrasp.datasets.formats import (
     Option,
@@ -55,9 +59,6 @@ from semgrasp.datasets.sample import (
     Sample,
     as_grasps,
 )
-from semgrasp.errors import DataError
-from semgrasp.image_io import read_image, read_image_size
-from semgrasp.paths import resolve_data_path
 
 LINE_WIDTH = 10
 POINT_RADIUS = 5
@@ -461,7 +462,7 @@ class LabelMeReader(Reader):
     def _attach_grasps(
         self, sample: Sample, shapes: list[tuple[str, dict[str, Any], np.ndarray]], path: Path
     ) -> None:
-        from semgrasp.geometry import from_corners
+        from semgrasp.grasps.geometry import from_corners
 
         image_grasps: list[np.ndarray] = []
         negatives: list[np.ndarray] = []
@@ -587,7 +588,7 @@ class LabelMeWriter(Writer):
             raise DataError(None, "shapes", "must be 'polygon' or 'mask'")
 
     def write(self, sample: Sample) -> dict[str, Any]:
-        from semgrasp.geometry import to_corners
+        from semgrasp.grasps.geometry import to_corners
 
         style = self.options["shapes"]
         image_path = self.dest / f"{sample.stem}.jpg"

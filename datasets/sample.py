@@ -14,13 +14,13 @@ from typing import Any
 
 import numpy as np
 
-from semgrasp.errors import DataError
-from semgrasp.geometry import grasp_array
-from semgrasp.image_io import read_image
+from semgrasp.core.errors import DataError
+from semgrasp.core.image_io import read_image
+from semgrasp.core.preprocessing import IGNORE_INDEX
+from semgrasp.grasps.geometry import grasp_array
 
 BACKGROUND = "_background_"
 IGNORE = "__ignore__"
-IGNORE_INDEX = 255
 GRASP_COLUMNS = ("cx", "cy", "theta", "opening", "jaw")
 
 
@@ -49,7 +49,7 @@ def empty_grasps() -> np.ndarray:
 
 
 def as_grasps(values: Any, *, file: str | None = None, field_name: str = "grasps") -> np.ndarray:
-    """Coerce to an (N, 5) float64 grasp array (`semgrasp.geometry.grasp_array`), or raise
+    """Coerce to an (N, 5) float64 grasp array (`semgrasp.grasps.geometry.grasp_array`), or raise
     `DataError` naming the file and field."""
     return grasp_array(values, field_name, file=file)
 
@@ -203,8 +203,8 @@ class Sample:
     def validate(self) -> None:
         """Check the stem is a safe file name, shapes, dtypes and class ids agree and grasps
         are finite and not absurd; raise `DataError` naming the field."""
+        from semgrasp.core.paths import check_name
         from semgrasp.datasets.coordinates import check_grasps
-        from semgrasp.paths import check_name
 
         height, width = self.size
         where = self.source
@@ -252,3 +252,15 @@ class Sample:
         for name in ("grasps", "negative_grasps"):
             grasps = as_grasps(getattr(self, name), file=where, field_name=name)
             check_grasps(grasps, size=(height, width), file=where, field=name)
+
+
+def sample_boxes(sample: Sample) -> tuple[np.ndarray, np.ndarray]:
+    """A sample's ground truth: ``(boxes (K, 4) x, y, w, h pixels, class ids (K,))``; an
+    instance's ``bbox`` if it has one, else its mask's; empty boxes are left out."""
+    boxes, labels = [], []
+    for instance in sample.instances:
+        box = instance.bbox if instance.bbox is not None else instance.mask_bbox()
+        if box is not None and box[2] > 0 and box[3] > 0:
+            boxes.append([float(v) for v in box])
+            labels.append(int(instance.class_id))
+    return np.asarray(boxes, np.float64).reshape(-1, 4), np.asarray(labels, np.int64)

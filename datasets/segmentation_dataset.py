@@ -23,18 +23,9 @@ from typing import Any
 
 import numpy as np
 
-from semgrasp.datasets.sample import IGNORE_INDEX, Sample
-from semgrasp.errors import DataError
-
-IMAGENET_MEAN = np.array([0.485, 0.456, 0.406], np.float32)
-IMAGENET_STD = np.array([0.229, 0.224, 0.225], np.float32)
-MEAN_COLOUR = (IMAGENET_MEAN * 255).round().astype(np.uint8)  # 0 after normalisation
-
-
-def normalise_image(image: np.ndarray) -> np.ndarray:
-    """H×W×3 uint8 RGB → 3×H×W float32 normalised with ImageNet mean/std."""
-    scaled = (image.astype(np.float32) / 255.0 - IMAGENET_MEAN) / IMAGENET_STD
-    return np.ascontiguousarray(scaled.transpose(2, 0, 1))
+from semgrasp.core.errors import DataError
+from semgrasp.core.preprocessing import IGNORE_INDEX, MEAN_COLOUR, letterbox, normalise_image
+from semgrasp.datasets.sample import Sample
 
 
 def _resize(image: np.ndarray, label: np.ndarray, scale: float) -> tuple[np.ndarray, np.ndarray]:
@@ -46,27 +37,6 @@ def _resize(image: np.ndarray, label: np.ndarray, scale: float) -> tuple[np.ndar
         cv2.resize(image, size, interpolation=cv2.INTER_LINEAR),
         cv2.resize(label, size, interpolation=cv2.INTER_NEAREST),
     )
-
-
-def letterbox(image: np.ndarray, label: np.ndarray | None, size: int):
-    """Scale the longer side to `size`, pad bottom/right to size×size (mean colour, label 255).
-
-    Returns (image, label, (valid_height, valid_width)); label may be None.
-    """
-    import cv2
-
-    height, width = image.shape[:2]
-    scale = size / max(height, width)
-    new = (max(1, round(width * scale)), max(1, round(height * scale)))
-    resized = cv2.resize(image, new, interpolation=cv2.INTER_LINEAR)
-    padded = np.empty((size, size, 3), np.uint8)
-    padded[:] = MEAN_COLOUR
-    padded[: new[1], : new[0]] = resized
-    padded_label = None
-    if label is not None:
-        padded_label = np.full((size, size), IGNORE_INDEX, np.uint8)
-        padded_label[: new[1], : new[0]] = cv2.resize(label, new, interpolation=cv2.INTER_NEAREST)
-    return padded, padded_label, (new[1], new[0])
 
 
 class SegmentationDataset:

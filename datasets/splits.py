@@ -31,7 +31,7 @@ from typing import Any
 
 import numpy as np
 
-from semgrasp.errors import DataError
+from semgrasp.core.errors import DataError
 
 Fold = tuple[list[str], list[str]]
 
@@ -383,7 +383,7 @@ def object_ids_from_samples(reader: Any) -> dict[str, list[str]]:
 
 def write_split_lists(folder: str | os.PathLike[str], folds: Sequence[Fold]) -> list[Path]:
     """``train.txt`` / ``val.txt`` (one stem a line; in ``fold<k>/`` for several folds)."""
-    from semgrasp.atomic import atomic_write_text
+    from semgrasp.core.atomic import atomic_write_text
 
     written = []
     for index, (train, val) in enumerate(folds):
@@ -400,7 +400,7 @@ def write_split_lists(folder: str | os.PathLike[str], folds: Sequence[Fold]) -> 
 
 def split_record(folds: Sequence[Fold], **how: Any) -> dict[str, Any]:
     """The JSON split record: ``kind: "split"``, `how` (kind, seed, …) and the folds."""
-    from semgrasp.records import make_record
+    from semgrasp.core.records import make_record
 
     return make_record(
         "split",
@@ -411,7 +411,7 @@ def split_record(folds: Sequence[Fold], **how: Any) -> dict[str, Any]:
 
 def write_split(path: str | os.PathLike[str], folds: Sequence[Fold], **how: Any) -> Path:
     """Write a split file atomically (see `split_record`); returns the path."""
-    from semgrasp.records import write_record
+    from semgrasp.core.records import write_record
 
     return write_record(path, split_record(folds, **how))
 

@@ -18,11 +18,11 @@ from typing import Any
 
 import numpy as np
 
+from semgrasp.core.errors import DataError, printable
 from semgrasp.datasets.check import detect_format
 from semgrasp.datasets.convert import iter_samples, reader_state
 from semgrasp.datasets.formats import reader_class
 from semgrasp.datasets.sample import IGNORE, IGNORE_INDEX
-from semgrasp.errors import DataError, printable
 
 COLUMNS = ("class_id", "class", "images", "instances", "grasps", "pixels", "pixel_share")
 
@@ -144,10 +144,10 @@ def dataset_stats(
 
 
 def write_csv(stats: DatasetStats, path: str | os.PathLike[str]) -> Path:
-    """The per-class table as CSV (class names from the data go through `semgrasp.csv_safe`:
+    """The per-class table as CSV (class names from the data go through `semgrasp.core.csv_safe`:
     a name that would run as a spreadsheet formula gets a leading ``'``)."""
-    from semgrasp.atomic import atomic_write_text
-    from semgrasp.csv_safe import csv_text
+    from semgrasp.core.atomic import atomic_write_text
+    from semgrasp.core.csv_safe import csv_text
 
     atomic_write_text(path, csv_text(COLUMNS, stats.rows()))
     return Path(path)
@@ -160,7 +160,7 @@ def write_bar_chart(stats: DatasetStats, path: str | os.PathLike[str]) -> Path:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from semgrasp.atomic import atomic_path
+    from semgrasp.core.atomic import atomic_path
 
     rows = [row for row in stats.rows() if row["class_id"] not in (0, IGNORE_INDEX)]
     names = [row["class"] for row in rows]

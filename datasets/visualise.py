@@ -22,7 +22,7 @@ import numpy as np
 
 from semgrasp.datasets.sample import BACKGROUND, IGNORE_INDEX, Sample
 from semgrasp.datasets.voc import voc_colormap
-from semgrasp.geometry import to_corners
+from semgrasp.grasps.geometry import to_corners
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
@@ -91,7 +91,7 @@ def fit_figure(figure: Figure, *, pad: float = 0.05, rounds: int = 6) -> Figure:
 
 def save_figure(figure: Figure, path: str | Path) -> None:
     """Write `figure` to the PNG `path` atomically."""
-    from semgrasp.atomic import atomic_path
+    from semgrasp.core.atomic import atomic_path
 
     with atomic_path(path) as temporary:
         figure.savefig(temporary, dpi=DPI, format="png")

@@ -30,13 +30,13 @@ from typing import Any
 
 import numpy as np
 
-from semgrasp.atomic import atomic_path, atomic_write_text
+from semgrasp.core.atomic import atomic_path, atomic_write_text
+from semgrasp.core.errors import DataError
+from semgrasp.core.image_io import read_image_size, write_image
+from semgrasp.core.paths import check_name
 from semgrasp.datasets.formats import Option, Reader, Writer, parse_bool, read_labels_file
 from semgrasp.datasets.image_output import write_sample_image
 from semgrasp.datasets.sample import BACKGROUND, IGNORE_INDEX, DataWarning, Instance, Sample
-from semgrasp.errors import DataError
-from semgrasp.image_io import read_image_size, write_image
-from semgrasp.paths import check_name
 
 VOC_CLASSES = (
     BACKGROUND,

@@ -1,5 +1,11 @@
 """semgrasp.eval: segmentation, grasp and detection metrics, benchmarks, reports, CI scoring."""
 
+if __name__ != "semgrasp.eval":  # the folder imported by its own name (from the repository root)
+    raise ImportError(
+        f"{__name__!r} is the folder of semgrasp.eval: import semgrasp.eval instead "
+        "(`pip install -e .` or `make setup` makes it importable)"
+    )
+
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:  # for type checkers and editors; at run time see __getattr__

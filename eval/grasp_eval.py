@@ -1,6 +1,6 @@
 """Scoring a grasp network on a data source: rectangle-metric accuracy and latency.
 
-`evaluate_grasp_net` runs a `semgrasp.task_grasp_pipeline.GraspNet` on every item of a source
+`evaluate_grasp_net` runs a `semgrasp.pipelines.task_grasp.GraspNet` on every item of a source
 (the item's view as in validation: no augmentation, the window about the image centre unless
 the network was trained with the legacy ground-truth crop), decodes the top-k grasps, maps
 them back to image pixels and scores them with `semgrasp.eval.RectangleMetric` against all
@@ -42,9 +42,9 @@ def evaluate_grasp_net(
     item (``eval grasp --save-predictions``; grasps in image pixels)."""
     import torch
 
+    from semgrasp.core.clock import device_clock
     from semgrasp.datasets.grasp_dataset import GraspDataset
     from semgrasp.eval.rectangle_metric import RectangleMetric
-    from semgrasp.task_grasp_pipeline import _clock
 
     dataset = GraspDataset(source, net.view, train=False)
     metric = RectangleMetric(top_k=top_k)
@@ -52,15 +52,15 @@ def evaluate_grasp_net(
     for index in range(len(dataset)):
         parts = dataset.item_sample(index)  # file reading: not timed
         for _ in range(warmup + 1 if index == 0 else 1):
-            start = _clock(net.device)
+            start = device_clock(net.device)
             item = dataset.build_item(index, *parts)
             inputs = item["input"][None].to(net.device)
-            forward_start = _clock(net.device)
+            forward_start = device_clock(net.device)
             with torch.inference_mode():
                 outputs = net.model(inputs)
-            forward_end = _clock(net.device)
+            forward_end = device_clock(net.device)
             ((pred, scores),) = net.decode(outputs, item["matrix"][None], top_k=top_k)
-            end = _clock(net.device)
+            end = device_clock(net.device)
         network_s.append(forward_end - forward_start)  # the last repeat: warm
         total_s.append(end - start)
         metric.update(pred, scores, parts[1], image_id=f"{parts[0].stem}#{index}")

@@ -22,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from semgrasp.errors import DataError
+from semgrasp.core.errors import DataError
 
 PREDICTION_FORMATS = ("json", "cornell", "jacquard")
 _TEXT_SUFFIXES = {"cornell": "cpos.txt", "jacquard": "_grasps.txt"}
@@ -91,7 +91,7 @@ def score_predictions(
 
     `ground_truth` yields ``(stem, gt grasps (M, 5))`` for the images to score.
     """
-    from semgrasp.geometry import grasp_array
+    from semgrasp.grasps.geometry import grasp_array
 
     seen, missing = set(), []
     for stem, gt in ground_truth:

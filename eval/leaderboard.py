@@ -22,7 +22,7 @@ The grasp view puts a model's image-wise and object-wise records side by side. R
 fractions as the records do; the writers show percentages. Reference rows come from
 ``reference_results.yaml`` (packaged beside this module) and stay in their own list, marked
 with the paper, table, hardware and data. A record of another kind, a shard whose merged
-record is read too, and a file under a folder that `semgrasp.records.read_record` refuses,
+record is read too, and a file under a folder that `semgrasp.core.records.read_record` refuses,
 are listed as skipped with the reason; a record of a known kind that lacks a field, or holds
 a value of the wrong type there, is a `DataError` naming the file and the field.
 """

@@ -26,7 +26,7 @@ def objects_table(
 ) -> list[dict[str, Any]]:
     """Rows, by increasing object count (module docstring). `per_query` maps the task-grasp
     query ids ``"<stem>:<target>"`` to correct / not, for the method scored."""
-    from semgrasp.detection_task import sample_boxes
+    from semgrasp.datasets.sample import sample_boxes
     from semgrasp.eval.detection_metric import DetectionMetric
 
     groups: dict[int, list[tuple[Any, np.ndarray, np.ndarray, Any]]] = {}

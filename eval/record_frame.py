@@ -18,9 +18,9 @@ from collections.abc import Iterable, Sequence
 from pathlib import Path
 from typing import Any
 
-from semgrasp.errors import DataError, printable
+from semgrasp.core.errors import DataError, printable
+from semgrasp.core.records import read_record
 from semgrasp.eval.result_rows import IDENTITY, PROVENANCE, LoadedRecord, result_rows
-from semgrasp.records import read_record
 
 
 def collect_records(
@@ -85,11 +85,11 @@ def frame_csv(frame: Any) -> str:
     """CSV text of a result frame: one line per row, every column; an interval ``ci`` as
     ``ci_low`` / ``ci_high``, builder options as JSON, missing values empty, floats to 6
     significant digits, text a spreadsheet would run as a formula quoted
-    (`semgrasp.csv_safe`)."""
+    (`semgrasp.core.csv_safe`)."""
     import json
     import math
 
-    from semgrasp.csv_safe import csv_text
+    from semgrasp.core.csv_safe import csv_text
 
     def cell(value: Any) -> Any:
         if value is None or (isinstance(value, float) and math.isnan(value)):

@@ -19,7 +19,7 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
-from semgrasp.errors import DataError
+from semgrasp.core.errors import DataError
 
 Record = Mapping[str, Any]
 

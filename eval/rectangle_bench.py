@@ -3,8 +3,8 @@
 `run_benchmark` builds synthetic images (ground truths spread over a 640×480 image, predictions
 perturbed copies of some of them, a few partly outside the image), then times
 
-* the exact (N × M) IoU matrix per image (`semgrasp.geometry.grasp_iou`), in rectangle pairs
-  per second, and the same pairs of all images in one `semgrasp.geometry.paired_iou` call;
+* the exact (N × M) IoU matrix per image (`semgrasp.grasps.geometry.grasp_iou`), in rectangle pairs
+  per second, and the same pairs of all images in one `semgrasp.grasps.geometry.paired_iou` call;
 * the rasterising IoU the reference code uses (both rectangles filled on an image-sized
   canvas, pixels counted), in pairs per second, on a subset of the same images;
 * the whole `RectangleMetric` (update per image + compute), in images per second;
@@ -24,7 +24,7 @@ from typing import Any
 
 import numpy as np
 
-from semgrasp.geometry import grasp_iou, inside_image, paired_iou, to_corners
+from semgrasp.grasps.geometry import grasp_iou, inside_image, paired_iou, to_corners
 
 IMAGE_SIZE = (480, 640)  # (height, width), Cornell's
 

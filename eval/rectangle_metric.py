@@ -4,11 +4,11 @@ A predicted grasp is correct for an image when, for at least one ground-truth re
 image, both hold:
 
 * the angle differs by **less than** `angle_threshold_deg` (30°) modulo 180°
-  (``semgrasp.geometry.angle_diff``: +89° vs −89° is 2°); exactly 30° apart fails — a
+  (``semgrasp.grasps.geometry.angle_diff``: +89° vs −89° is 2°); exactly 30° apart fails — a
   difference within 1e-9 rad of the threshold is taken as on it, since floating point puts
   an exact 30° one ulp either side (the IoU and overlap thresholds likewise, within 1e-9);
 * the exact polygon IoU is **greater than** `iou_threshold` (0.25), computed on the full
-  rectangles even where they leave the image (``semgrasp.geometry.grasp_iou``).
+  rectangles even where they leave the image (``semgrasp.grasps.geometry.grasp_iou``).
 
 The metric also measures the **opening error** of the best-ranked prediction: its opening
 against the opening of the ground-truth rectangle whose centre is nearest its centre,
@@ -34,8 +34,8 @@ from typing import Any
 
 import numpy as np
 
-from semgrasp.errors import DataError
-from semgrasp.geometry import angle_diff, grasp_array, grasp_iou, grasp_overlap_over_a
+from semgrasp.core.errors import DataError
+from semgrasp.grasps.geometry import angle_diff, grasp_array, grasp_iou, grasp_overlap_over_a
 
 RULES = ("iou", "cornell")
 BOUNDARY = 1e-9  # radians / IoU: closer than this to a threshold counts as on it
@@ -163,7 +163,7 @@ class RectangleMetric:
 
         Image ids become strings (JSON object keys); NaN accuracy becomes null.
         """
-        from semgrasp.records import make_record
+        from semgrasp.core.records import make_record
 
         result = self.compute()
         for key in ("per_image", "best_iou"):

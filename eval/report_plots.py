@@ -18,8 +18,8 @@ from typing import Any
 
 import numpy as np
 
+from semgrasp.core.errors import DataError
 from semgrasp.datasets.visualise import fit_figure
-from semgrasp.errors import DataError
 from semgrasp.eval.leaderboard import Leaderboard, is_missing
 from semgrasp.eval.record_metrics import checked, field, number, per_class
 from semgrasp.eval.result_rows import LoadedRecord
@@ -99,7 +99,9 @@ def scatter_figure(panels: list[Panel]) -> Any:
     figure, axes_list = plt.subplots(
         len(panels),
         1,
-        figsize=(5.2, sum(heights)),
+        # the axes keep about 3.5 in beside a legend of the longest label (7 pt: ~0.06 in a
+        # character)
+        figsize=(3.9 + 0.06 * max(len(_clip(p[0])) for *_, ps in panels for p in ps), sum(heights)),
         squeeze=False,
         height_ratios=heights,
         layout="constrained",  # makes room for the legends beside the panels

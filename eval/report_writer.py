@@ -13,7 +13,7 @@ Layout of the output folder::
 Our rows and the papers' rows are separate tables everywhere. CSV cells are raw values: a
 ``pct`` column holds the fraction, ``pct_pm`` adds ``<key>_std`` and ``<key>_folds``, ``ci``
 is split into ``<key>_low`` and ``<key>_high``; text that a spreadsheet would run as a formula
-is quoted (`semgrasp.csv_safe`). Text from the records is escaped in both documents: HTML in
+is quoted (`semgrasp.core.csv_safe`). Text from the records is escaped in both documents: HTML in
 report.html, HTML and Markdown (``\\ [ ] |``, line breaks) in report.md.
 """
 
@@ -24,8 +24,8 @@ import html
 from pathlib import Path
 from typing import Any
 
-from semgrasp.atomic import atomic_write_bytes, atomic_write_json, atomic_write_text
-from semgrasp.csv_safe import csv_text
+from semgrasp.core.atomic import atomic_write_bytes, atomic_write_json, atomic_write_text
+from semgrasp.core.csv_safe import csv_text
 from semgrasp.eval.leaderboard import REFERENCE_COLUMNS, Column, Leaderboard, Table, is_missing
 from semgrasp.eval.report_plots import Plot
 
@@ -248,8 +248,8 @@ def write_report(
     board: Leaderboard, out: str | Path, title: str = "semgrasp leaderboard", plots: bool = True
 ) -> dict[str, Path]:
     """Write every output under `out` (module docstring); returns {what: path}."""
+    from semgrasp.core.ownership import output_folder, owned_files
     from semgrasp.eval.report_plots import report_plots
-    from semgrasp.ownership import output_folder, owned_files
 
     folder = Path(out)
     figures = report_plots(board) if plots else []

@@ -33,7 +33,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from semgrasp.errors import DataError, printable
+from semgrasp.core.errors import DataError, printable
 from semgrasp.eval.intervals import wilson_interval
 from semgrasp.eval.record_metrics import checked, count, grasp_split_kind, metric_value, number
 from semgrasp.eval.record_metrics import field as record_field

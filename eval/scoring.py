@@ -36,9 +36,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from semgrasp.errors import DataError, SemgraspError
+from semgrasp.core.errors import DataError, SemgraspError
+from semgrasp.core.records import read_record
 from semgrasp.eval.record_metrics import metric_value, parse_metric
-from semgrasp.records import read_record
 
 OPERATORS: dict[str, Callable[[float, float], bool]] = {
     ">=": operator.ge,
@@ -126,7 +126,7 @@ def parse_check(text: str, file: str | Path | None = None, where: str | None = N
 
 def load_suite(path: str | Path) -> Suite:
     """Read and validate a suite file (module docstring)."""
-    from semgrasp.config import read_yaml
+    from semgrasp.core.config import read_yaml
 
     path = Path(path)
     data = read_yaml(path)
@@ -351,7 +351,7 @@ def junit_xml(result: SuiteResult) -> str:
 
 
 def result_fields(result: SuiteResult) -> dict[str, Any]:
-    """The JSON record's own fields (``semgrasp.records.make_record("score", **fields)``)."""
+    """The JSON record's own fields (``semgrasp.core.records.make_record("score", **fields)``)."""
     return {
         "suite": result.suite,
         "passed": result.passed,

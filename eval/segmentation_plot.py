@@ -8,7 +8,7 @@ from typing import Any
 
 import numpy as np
 
-from semgrasp.atomic import atomic_path
+from semgrasp.core.atomic import atomic_path
 
 
 def plot_confusion(

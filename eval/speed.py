@@ -26,7 +26,8 @@ import numpy as np
 import torch
 from torch import nn
 
-from semgrasp.models.registry import IMAGENET_MEAN, IMAGENET_STD
+from semgrasp.core.clock import synchronize as synchronize_device
+from semgrasp.core.preprocessing import normalise_image
 
 
 def count_parameters(model: nn.Module) -> int:
@@ -41,13 +42,6 @@ def count_flops(model: nn.Module, size: tuple[int, int], batch: int = 1) -> int:
     with torch.inference_mode(), FlopCounterMode(display=False) as counter:
         model(torch.zeros(batch, 3, *size, device=device))
     return int(counter.get_total_flops())
-
-
-def normalise(images: np.ndarray) -> np.ndarray:
-    """N×H×W×3 uint8 RGB → N×3×H×W float32, ImageNet mean/std (the models' input)."""
-    mean = np.asarray(IMAGENET_MEAN, np.float32) * 255.0
-    std = np.asarray(IMAGENET_STD, np.float32) * 255.0
-    return np.ascontiguousarray(((images.astype(np.float32) - mean) / std).transpose(0, 3, 1, 2))
 
 
 @dataclass
@@ -68,7 +62,7 @@ def torch_candidate(
     model = model.eval().to(device=device, dtype=dtype)
 
     def prepare() -> torch.Tensor:
-        return torch.from_numpy(normalise(images)).to(device=device, dtype=dtype)
+        return torch.from_numpy(normalise_image(images)).to(device=device, dtype=dtype)
 
     def network(tensor: torch.Tensor) -> torch.Tensor:
         with torch.inference_mode():
@@ -84,7 +78,10 @@ def onnx_candidate(
     name: str, session: Callable[[np.ndarray], np.ndarray], images: np.ndarray
 ) -> Candidate:
     return Candidate(
-        name, lambda: normalise(images), session, lambda logits: logits.argmax(1).astype(np.uint8)
+        name,
+        lambda: normalise_image(images),
+        session,
+        lambda logits: logits.argmax(1).astype(np.uint8),
     )
 
 
@@ -146,7 +143,7 @@ def time_alternately(
 
 def environment(device: torch.device, threads: int, dtype: torch.dtype) -> dict[str, Any]:
     """Where and how the timing ran: device name, threads, dtype, library versions."""
-    from semgrasp.records import device_facts
+    from semgrasp.core.records import device_facts
 
     facts: dict[str, Any] = {
         **device_facts(device),
@@ -164,9 +161,7 @@ def environment(device: torch.device, threads: int, dtype: torch.dtype) -> dict[
 
 
 def synchronizer(device: torch.device) -> Callable[[], None]:
-    if device.type == "cuda":
-        return lambda: torch.cuda.synchronize(device)
-    return lambda: None
+    return lambda: synchronize_device(device)
 
 
 @dataclass

@@ -1,7 +1,7 @@
 """Task-oriented grasp scoring in clutter: does the method grasp the object it was asked for?
 
 For each image and each target class present in it with grasp labels, every method predicts
-one grasp (``.predict(rgb, depth, target)``-style, a `semgrasp.task_grasp_pipeline.GraspResult`).
+one grasp (``.predict(rgb, depth, target)``-style, a `semgrasp.pipelines.task_grasp.GraspResult`).
 A prediction counts only if it matches (rectangle metric: angle < 30°, IoU > 0.25, top-1) a
 ground-truth rectangle of an instance **of the target class**; a grasp on another object, or no
 grasp, is wrong. `TaskGraspMetric` accumulates per method (``update`` / ``compute`` /
@@ -11,11 +11,26 @@ grasp, is wrong. `TaskGraspMetric` accumulates per method (``update`` / ``comput
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from semgrasp.datasets.sample import Sample, as_grasps
+
+
+@dataclass(frozen=True)
+class GroundTruth:
+    """What is true of one (image, target) query, for the methods that are given it (the
+    ground-truth rows: perfect segmentation or detection; the simulator's oracle): `mask` the
+    target class's H×W bool pixels, `box` (x, y, w, h pixels) of its largest object, or None,
+    `background` the support surface's H×W bool pixels (None: unknown), `scene` whatever else
+    the source knows (the simulator's `semgrasp.sim.robot.Observation`)."""
+
+    mask: np.ndarray | None = None
+    box: tuple[float, float, float, float] | None = None
+    background: np.ndarray | None = None
+    scene: Any = None
 
 
 def task_queries(sample: Sample) -> list[tuple[str, np.ndarray, np.ndarray, tuple[float, ...]]]:
@@ -71,26 +86,28 @@ class TaskGraspMetric:
         return out
 
     def record(self, **fields: Any) -> dict[str, Any]:
-        from semgrasp.records import make_record
+        from semgrasp.core.records import make_record
 
         return make_record("eval.task_grasp", **fields, methods=self.compute())
 
 
 def evaluate_task_grasp(
     source: Sequence[Sample],
-    methods: Mapping[str, Callable[[Sample, str, np.ndarray, tuple[float, ...]], Any]],
+    methods: Mapping[str, Callable[[np.ndarray, np.ndarray, str, GroundTruth], Any]],
 ) -> TaskGraspMetric:
     """Score every method on every (image, target) query of `source`.
 
-    A method is called as ``method(sample, target, gt_mask, gt_box)`` (ground truth only for
-    the box and oracle rows; the others ignore it) and returns a `GraspResult`.
+    A method is called as ``method(rgb, depth, target, truth)`` (`semgrasp.pipelines.methods`;
+    `truth` a `GroundTruth` that only the ground-truth rows read) and returns a `GraspResult`.
     """
     metric = TaskGraspMetric()
     for index in range(len(source)):
         sample = source[index]
         sample.load_image()
+        background = None if sample.semantic is None else sample.semantic == 0
         for target, grasps, mask, box in task_queries(sample):
+            truth = GroundTruth(mask=mask, box=box, background=background)
             for name, method in methods.items():
-                result = method(sample, target, mask, box)
+                result = method(sample.image, sample.depth, target, truth)
                 metric.update(name, result, grasps, image_id=f"{sample.stem}:{target}")
     return metric

@@ -17,13 +17,14 @@ class ids indexing `Detector.classes` (``classes[0]`` is ``_background_``), scor
 from __future__ import annotations
 
 import os
-import time
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 import torch
 from torch import nn
+
+from semgrasp.core.clock import device_clock
 
 
 def build_ssdlite(
@@ -122,8 +123,8 @@ class Detector:
     @classmethod
     def from_checkpoint(cls, path: str | os.PathLike[str], device: Any = "cpu") -> Detector:
         """Load a ``semgrasp train det`` checkpoint (weights-only)."""
-        from semgrasp.checkpoint import model_from_checkpoint
-        from semgrasp.errors import DataError
+        from semgrasp.core.errors import DataError
+        from semgrasp.models.checkpoint import model_from_checkpoint
 
         model, checkpoint = model_from_checkpoint(path, map_location=device)
         if checkpoint.get("task") != "detection":
@@ -132,7 +133,7 @@ class Detector:
 
     def __call__(self, rgb: np.ndarray) -> Detections:
         """Every detection the model keeps for H×W×3 uint8 `rgb` (no score threshold here)."""
-        started = time.perf_counter()
+        started = device_clock(self.device)
         tensor, scale = image_tensor(rgb, self.size)
         with torch.inference_mode():
             output = self.model([tensor.to(self.device)])[0]
@@ -140,13 +141,11 @@ class Detector:
         labels = output["labels"].cpu().numpy().astype(np.int64)
         scores = output["scores"].float().cpu().numpy().astype(np.float64)
         order = np.argsort(-scores, kind="stable")
-        if self.device.type == "cuda":
-            torch.cuda.synchronize(self.device)
-        seconds = time.perf_counter() - started
+        seconds = device_clock(self.device) - started
         return Detections(boxes[order], labels[order], scores[order], seconds)
 
     def class_id(self, name: str) -> int:
-        from semgrasp.errors import SemgraspError
+        from semgrasp.core.errors import SemgraspError
 
         if name not in self.classes[1:]:
             raise SemgraspError(

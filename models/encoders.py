@@ -16,7 +16,7 @@ from pathlib import Path
 import torch
 from torch import nn
 
-from semgrasp.errors import DataError
+from semgrasp.core.errors import DataError
 
 OUTPUT_STRIDES = (8, 16)
 

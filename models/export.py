@@ -17,8 +17,8 @@ import numpy as np
 import torch
 from torch import nn
 
-from semgrasp.atomic import atomic_path
-from semgrasp.errors import SemgraspError
+from semgrasp.core.atomic import atomic_path
+from semgrasp.core.errors import SemgraspError
 
 OPSET = 18
 # (name, min, max) of the dynamic input axes: batch, height, width.

@@ -12,9 +12,10 @@ Encoder → bottleneck → decoder → heads, as in the paper (anchors in
 * heads: optional dropout, then one 2×2 conv per map.
 
 The output is one ``N×4×H×W`` tensor whose channels are, in order, quality (0–1 target), cos 2θ,
-sin 2θ and width (``opening / width_scale``, see `semgrasp.grasp_maps`) — the layout
-`semgrasp.grasp_maps.decode_grasps` reads. Input is ``N×input_channels×H×W``; a side that is not
-a multiple of 4 is padded (replicated border) and the maps cropped back, so any size works.
+sin 2θ and width (``opening / width_scale``, see `semgrasp.grasps.grasp_maps`) — the layout
+`semgrasp.grasps.grasp_maps.decode_grasps` reads. Input is ``N×input_channels×H×W``; a side
+that is not a multiple of 4 is padded (replicated border) and the maps cropped back, so any
+size works.
 """
 
 from __future__ import annotations

@@ -17,7 +17,7 @@ A zoo is a folder with ``manifest.json`` and one checkpoint file per model. The 
 
 Files are slim checkpoints (`pack_checkpoint`): the model, its classes, view and config; no
 optimizer state; a checksum of their content (the shipped files predate it and have none: the
-manifest's sha256 covers them). They load through `semgrasp.checkpoint.load_checkpoint`.
+manifest's sha256 covers them). They load through `semgrasp.models.checkpoint.load_checkpoint`.
 """
 
 from __future__ import annotations
@@ -31,7 +31,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from semgrasp.errors import DataError, SemgraspError
+from semgrasp.core.errors import DataError, SemgraspError
 
 ZOO_PREFIX = "zoo:"
 DEFAULT_ZOO = Path(__file__).with_name("weights")
@@ -183,7 +183,7 @@ def load_model(name: str, map_location: Any = "cpu"):
     """Zoo model `name` built, its weights loaded (float32, eval mode): ``(model, checkpoint)``.
     For a whole pipeline use ``GraspNet.from_checkpoint("zoo:NAME")``, ``load_segmenter(…)``
     or ``Detector.from_checkpoint(…)``, which take ``zoo:NAME`` like a path."""
-    from semgrasp.checkpoint import model_from_checkpoint
+    from semgrasp.models.checkpoint import model_from_checkpoint
 
     return model_from_checkpoint(f"{ZOO_PREFIX}{name}", map_location)
 
@@ -193,7 +193,7 @@ def pack_checkpoint(checkpoint: Mapping[str, Any], *, half: bool = True) -> dict
     and describe itself, floating-point weights as float16 when `half`, and its checksum."""
     import torch
 
-    from semgrasp.checkpoint import content_checksum
+    from semgrasp.models.checkpoint import content_checksum
 
     keep = ("format", "version", "task", "builder", "model_options", "classes", "config")
     keep += ("metrics", "epoch", "step", "input_size", "grasp_view")
@@ -209,7 +209,7 @@ def pack_checkpoint(checkpoint: Mapping[str, Any], *, half: bool = True) -> dict
 
 
 def write_manifest(entries: list[ZooEntry], zoo: str | os.PathLike[str] | None = None) -> Path:
-    from semgrasp.atomic import atomic_write_json
+    from semgrasp.core.atomic import atomic_write_json
 
     path = zoo_dir(zoo) / MANIFEST
     atomic_write_json(
@@ -234,8 +234,8 @@ def add_to_zoo(
     and record it in the manifest; returns the new entry."""
     import torch
 
-    from semgrasp.atomic import atomic_path
-    from semgrasp.checkpoint import load_checkpoint
+    from semgrasp.core.atomic import atomic_path
+    from semgrasp.models.checkpoint import load_checkpoint
 
     if not name or any(c in name for c in "/\\:") or name.startswith("."):
         raise SemgraspError(f"zoo name {name!r}: letters, digits, - and _ only")
@@ -293,7 +293,7 @@ def set_records(
 def verify_zoo(zoo: str | os.PathLike[str] | None = None) -> list[tuple[ZooEntry, str | None]]:
     """Each entry with None when its file matches its sha256 and size and the model it names
     builds and takes its weights, else the reason it does not."""
-    from semgrasp.checkpoint import model_from_checkpoint
+    from semgrasp.models.checkpoint import model_from_checkpoint
 
     results = []
     for entry in zoo_entries(zoo):

@@ -13,11 +13,11 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
+from semgrasp.core.preprocessing import IMAGENET_MEAN, IMAGENET_STD
+
 if TYPE_CHECKING:  # torch is imported only when a model is built (semgrasp.models.zoo)
     from torch import nn
 
-IMAGENET_MEAN = (0.485, 0.456, 0.406)
-IMAGENET_STD = (0.229, 0.224, 0.225)
 RGB_INPUT = {
     "channels": 3,
     "order": "RGB",
@@ -41,7 +41,7 @@ class ModelInfo:
     defaults: dict[str, Any] = field(default_factory=dict)
     reference: dict[str, Any] = field(default_factory=dict)
     # grasp networks: what the output is, so training, decoding and the loss follow it —
-    # "maps" (dense quality / cos 2θ / sin 2θ / width), "anchors" (semgrasp.grasp_anchors) or
+    # "maps" (dense quality / cos 2θ / sin 2θ / width), "anchors" (semgrasp.grasps.grasp_anchors) or
     # "class_anchors" (anchors that also carry an object class: built with num_classes)
     grasp_output: str = "maps"
 

@@ -7,7 +7,7 @@ its text is silent are listed in docs/rem.md. Layout:
   `input_channels`, cut after the stage that reaches `stride` (4: ``layer1``, 8: ``layer2``,
   16: ``layer3``, 32: ``layer4``);
 * **intermediate head** (1×1 conv): per cell and anchor ``{txm, tym, twm, thm, tzm, θm, …}``
-  in the layout of `semgrasp.grasp_anchors` (θm: angle-class logits and residuals);
+  in the layout of `semgrasp.grasps.grasp_anchors` (θm: angle-class logits and residuals);
 * **rotation convolutions** (`RotationConv`): one kernel applied at the orientation of each
   of the K angle classes;
 * **ensemble**: their K outputs (a quarter of the feature width each) summed with per-cell
@@ -32,7 +32,7 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
-from semgrasp.grasp_anchors import AnchorGrid
+from semgrasp.grasps.grasp_anchors import AnchorGrid
 from semgrasp.models.grconvnet import pad_to_multiple
 
 _STAGES = {4: "layer1", 8: "layer2", 16: "layer3", 32: "layer4"}

@@ -16,7 +16,7 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
-from semgrasp.datasets.segmentation_dataset import letterbox, normalise_image
+from semgrasp.core.preprocessing import letterbox, normalise_image
 
 
 class Segmenter:

@@ -138,7 +138,7 @@ def ssdlite(num_classes: int, **options: Any) -> nn.Module:
 
 
 # ---- REM (issue #11): one-stage anchor-grid grasp detector, output N×2×A×channels×G×G -----
-# (final and intermediate heads, layout of semgrasp.grasp_anchors). anchor_sizes "auto" is
+# (final and intermediate heads, layout of semgrasp.grasps.grasp_anchors). anchor_sizes "auto" is
 # resolved by the grasp task from the training grasps; a built model needs actual pairs.
 
 _REM_DEFAULTS = {

@@ -4,6 +4,12 @@ Importing this package points the Vulkan loader at the software driver that `mak
 installed (unless ``VK_ICD_FILENAMES`` is already set), so SAPIEN can render without a GPU.
 """
 
-from semgrasp.vulkan import configure_vulkan_environment
+if __name__ != "semgrasp.sim":  # the folder imported by its own name (from the repository root)
+    raise ImportError(
+        f"{__name__!r} is the folder of semgrasp.sim: import semgrasp.sim instead "
+        "(`pip install -e .` or `make setup` makes it importable)"
+    )
+
+from semgrasp.core.vulkan import configure_vulkan_environment
 
 configure_vulkan_environment()

@@ -17,7 +17,7 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
-from semgrasp.errors import DataError, SemgraspError
+from semgrasp.core.errors import DataError, SemgraspError
 from semgrasp.sim.synth import Preset, SynthSummary
 
 BENCHMARKS_DIR = Path(__file__).with_name("benchmarks")
@@ -83,7 +83,7 @@ def benchmark_names() -> list[str]:
 
 def load_benchmark(name: str | os.PathLike[str]) -> Benchmark:
     """The benchmark called `name` (shipped) or defined in the YAML file `name`."""
-    from semgrasp.config import read_yaml
+    from semgrasp.core.config import read_yaml
 
     path = Path(name)
     if not path.suffix:
@@ -134,7 +134,7 @@ def make_benchmark(
 ) -> SynthSummary:
     """Write benchmark `name` to `out`: every split, or only `splits`, each cut to its first
     `limit` scenes when given (a slice whose images are byte-identical to the full run's)."""
-    from semgrasp.atomic import atomic_write_json
+    from semgrasp.core.atomic import atomic_write_json
     from semgrasp.sim.synth import generate
 
     benchmark = load_benchmark(name)

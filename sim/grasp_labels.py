@@ -21,7 +21,7 @@ import numpy as np
 
 from semgrasp.datasets.catalogue import SampledObject, grasp_candidates
 from semgrasp.datasets.sample import empty_grasps
-from semgrasp.geometry import wrap_angle
+from semgrasp.grasps.geometry import wrap_angle
 from semgrasp.sim.camera_geometry import project
 from semgrasp.sim.clutter_scene import RenderedView
 from semgrasp.sim.gripper import DEFAULT_GRIPPER, ParallelGripperSpec

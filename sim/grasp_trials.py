@@ -47,8 +47,9 @@ from typing import Any
 
 import numpy as np
 
+from semgrasp.pipelines.methods import METHODS, Method, build_method, zoo_options
 from semgrasp.sim.clutter_scene import TABLE_HALF_SIZE
-from semgrasp.sim.grasp_methods import METHODS, Method, build_method, zoo_options
+from semgrasp.sim.grasp_methods import observation_truth
 from semgrasp.sim.gripper import DEFAULT_GRIPPER, ParallelGripperSpec
 from semgrasp.sim.robot import Observation, home_pose, tool_pose
 
@@ -204,7 +205,7 @@ def draw_trial(rgb: np.ndarray, grasp: np.ndarray | None, outcome: str, target: 
     """The trial's view with its grasp (green on success, red otherwise) and a caption."""
     import cv2
 
-    from semgrasp.geometry import to_corners
+    from semgrasp.grasps.geometry import to_corners
     from semgrasp.sim.trial_runner import draw_caption
 
     canvas = np.ascontiguousarray(rgb.copy())
@@ -255,7 +256,8 @@ def grasp_trial(
     target_object = int(rng.choice(seen))
     target = objects[target_object].class_name
     detect_start = time.perf_counter()
-    prediction = method(observation.rgb, observation.depth, target, observation)
+    truth = observation_truth(observation, target)
+    prediction = method(observation.rgb, observation.depth, target, truth)
     detection_s = time.perf_counter() - detect_start
     grasp = None if prediction.grasp is None else np.asarray(prediction.grasp, float)
     result.update(

@@ -32,12 +32,12 @@ from typing import Any
 
 import numpy as np
 
-from semgrasp.atomic import atomic_write_json, atomic_write_text
+from semgrasp.core.atomic import atomic_write_json, atomic_write_text
+from semgrasp.core.image_io import write_depth
+from semgrasp.core.ownership import output_folder
 from semgrasp.datasets.catalogue import Catalogue, load_catalogue
 from semgrasp.datasets.sample import BACKGROUND, Instance, Sample, empty_grasps
 from semgrasp.datasets.visualise import sample_figure, save_figure
-from semgrasp.image_io import write_depth
-from semgrasp.ownership import output_folder
 from semgrasp.sim.camera_geometry import look_at, top_down
 
 

@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from semgrasp.errors import SemgraspError
+from semgrasp.core.errors import SemgraspError
 from semgrasp.eval.intervals import wilson_interval
 
 

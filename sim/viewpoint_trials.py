@@ -249,12 +249,11 @@ def _viewpoint_worker(index: int) -> dict[str, Any]:
 
 
 def load_segmenter(checkpoint: str, size: int | None = None):
-    """A `semgrasp.models.segmenter.Segmenter` from a segmentation checkpoint (CPU)."""
-    from semgrasp.checkpoint import model_from_checkpoint
-    from semgrasp.models.segmenter import Segmenter
+    """The `semgrasp.models.segmenter.Segmenter` of a segmentation checkpoint (CPU), at `size`
+    or its training size (`semgrasp.pipelines.task_grasp.load_segmenter`)."""
+    from semgrasp.pipelines.task_grasp import load_segmenter as load
 
-    model, payload = model_from_checkpoint(checkpoint, task="segmentation", option="--segmenter")
-    return Segmenter.from_model(model, int(size or payload.get("input_size") or 320))
+    return load(checkpoint, size=size, option="--segmenter")[0]
 
 
 def run_viewpoint_trials(

@@ -1,4 +1,4 @@
-"""The fuzzing harness (tests/fuzzing.py) turns every forbidden outcome into a failure."""
+"""The fuzzing harness (tests/helpers/fuzzing.py) turns every forbidden outcome into a failure."""
 
 from __future__ import annotations
 
@@ -8,8 +8,8 @@ import time
 
 import pytest
 
-from semgrasp.errors import DataError
-from tests.fuzzing import FuzzFailure, Limits, run_forked
+from semgrasp.core.errors import DataError
+from tests.helpers.fuzzing import FuzzFailure, Limits, run_forked
 
 pytestmark = pytest.mark.fuzz
 

@@ -15,7 +15,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 from semgrasp import __version__
-from semgrasp.errors import SemgraspError
+from semgrasp.core.errors import SemgraspError
 
 
 @dataclass(frozen=True)

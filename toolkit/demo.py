@@ -15,9 +15,9 @@ from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
-from semgrasp.errors import SemgraspError
-from semgrasp.ownership import output_folder
-from semgrasp.records import make_record, write_record
+from semgrasp.core.errors import SemgraspError
+from semgrasp.core.ownership import output_folder
+from semgrasp.core.records import make_record, write_record
 
 MARKER = "demo.json"  # the record a finished or started demo leaves in its folder
 

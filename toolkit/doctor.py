@@ -20,7 +20,7 @@ from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
-from semgrasp.vulkan import configure_vulkan_environment, describe_icd
+from semgrasp.core.vulkan import configure_vulkan_environment, describe_icd
 
 OK, WARN, FAIL = "ok", "warn", "fail"
 

@@ -1,7 +1,7 @@
 import pytest
 
 from semgrasp.commands.arguments import parse_size
-from semgrasp.errors import SemgraspError
+from semgrasp.core.errors import SemgraspError
 
 
 @pytest.mark.parametrize(
@@ -56,7 +56,7 @@ def test_every_command_defaults_device_to_auto():
     import importlib
 
     from semgrasp.cli import COMMANDS
-    from semgrasp.engine import TRAIN_DEFAULTS
+    from semgrasp.training.engine import TRAIN_DEFAULTS
 
     assert TRAIN_DEFAULTS["device"] == "auto"
     seen = []

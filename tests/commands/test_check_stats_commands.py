@@ -74,7 +74,7 @@ def test_bench_convert_writes_a_record(shared_fixtures, tmp_path, capsys):
 
 
 def test_stats_counts_grasps_and_writes_files_only_under_out(tmp_path, capsys, monkeypatch):
-    from tests.datasets.conftest import LabelMeFolder
+    from tests.helpers.labelme_folder import LabelMeFolder
 
     folder = LabelMeFolder(tmp_path / "labelme")
     rectangle = [[10, 10], [30, 10], [30, 20], [10, 20]]

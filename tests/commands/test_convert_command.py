@@ -162,7 +162,7 @@ def test_pixel_limit_and_outside_root_flags(tmp_path, capsys):
 def test_notices_say_what_matters_once(tmp_path, capsys):
     """ "cannot hold" only for what the source has, warnings counted by kind with a few
     examples each, and the alphabetical class ids said when there is no labels file."""
-    from tests.datasets.conftest import LabelMeFolder
+    from tests.helpers.labelme_folder import LabelMeFolder
 
     folder = LabelMeFolder(tmp_path / "labelme")
     grasp = [[10, 10], [30, 10], [30, 20], [10, 20]]

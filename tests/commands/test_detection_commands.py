@@ -1,20 +1,17 @@
 import json
-import sys
 from pathlib import Path
 
 import pytest
 
-sys.path.insert(0, str(Path(__file__).parents[1] / "models"))
-from grasp_scenes import write_clutter_folder  # noqa: E402
-
-from semgrasp.cli import main  # noqa: E402
-from semgrasp.commands.eval_task_grasp import SSD_GRCNN, YOLO_GG  # noqa: E402
-from semgrasp.commands.synth import _object_range  # noqa: E402
-from semgrasp.datasets.grasp_dataset import ClutterSource  # noqa: E402
-from semgrasp.engine import Engine  # noqa: E402
-from semgrasp.errors import SemgraspError  # noqa: E402
-from semgrasp.grasp_task import GraspTask, grasp_config  # noqa: E402
-from semgrasp.sim.grasp_methods import build_method  # noqa: E402
+from semgrasp.cli import main
+from semgrasp.commands.eval_task_grasp import SSD_GRCNN, YOLO_GG
+from semgrasp.commands.synth import _object_range
+from semgrasp.core.errors import SemgraspError
+from semgrasp.datasets.grasp_dataset import ClutterSource
+from semgrasp.pipelines.methods import build_method
+from semgrasp.training.engine import Engine
+from semgrasp.training.grasp_task import GraspTask, grasp_config
+from tests.helpers.grasp_scenes import write_clutter_folder
 
 TINY_DETECTOR = [
     "model.options={size: 96, width_mult: 0.25}",

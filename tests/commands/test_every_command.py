@@ -100,7 +100,7 @@ def test_a_file_that_is_not_a_checkpoint(command, option, tmp_path, capsys, monk
     if option not in argv:
         argv += [option, str(fake)]
     if command.name == "sim grasp":  # a method that uses the model
-        from semgrasp.sim.grasp_methods import METHODS
+        from semgrasp.pipelines.methods import METHODS
 
         name = option[2:].replace("-", "_")
         argv += ["--method", next(m for m, spec in METHODS.items() if name in spec.needs)]

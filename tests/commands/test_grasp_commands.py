@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from semgrasp.cli import main
+from semgrasp.core.image_io import write_image
 from semgrasp.datasets.cornell import write_rectangles
-from semgrasp.image_io import write_image
 
 GT = np.array([[20.0, 20.0, 0.3, 20.0, 8.0], [40.0, 30.0, -1.2, 15.0, 6.0]])
 

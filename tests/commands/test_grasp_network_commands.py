@@ -1,16 +1,12 @@
 import json
-import sys
-from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).parents[1] / "models"))
-from grasp_scenes import make_scene  # noqa: E402
-
-from semgrasp.cli import main  # noqa: E402
-from semgrasp.engine import Engine  # noqa: E402
-from semgrasp.grasp_task import GraspTask, grasp_config  # noqa: E402
-from semgrasp.image_io import write_depth, write_image  # noqa: E402
+from semgrasp.cli import main
+from semgrasp.core.image_io import write_depth, write_image
+from semgrasp.training.engine import Engine
+from semgrasp.training.grasp_task import GraspTask, grasp_config
+from tests.helpers.grasp_scenes import make_scene
 
 
 def test_predict_grasp_writes_json_and_figure_and_bench_pipeline_runs(tmp_path):
@@ -74,7 +70,7 @@ def test_predict_grasp_writes_json_and_figure_and_bench_pipeline_runs(tmp_path):
 
 
 def test_train_eval_and_task_grasp_commands_on_a_clutter_folder(tmp_path, capsys):
-    from grasp_scenes import write_clutter_folder
+    from tests.helpers.grasp_scenes import write_clutter_folder
 
     data = write_clutter_folder(tmp_path / "data")
     common = [
@@ -218,9 +214,8 @@ def test_train_and_eval_grasp_on_real_cornell_files(shared_fixtures, tmp_path):
 
 
 def test_another_model_than_the_recipes_drops_the_recipes_builder_options(tmp_path):
-    from grasp_scenes import write_clutter_folder
-
-    from semgrasp.checkpoint import load_checkpoint
+    from semgrasp.models.checkpoint import load_checkpoint
+    from tests.helpers.grasp_scenes import write_clutter_folder
 
     data = write_clutter_folder(tmp_path / "data")
     argv = ["train", "grasp", "--data", str(data), "--model", "ggcnn", "--name", "g"]

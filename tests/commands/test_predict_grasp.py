@@ -9,10 +9,10 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from semgrasp.checkpoint import save_checkpoint
 from semgrasp.cli import main
-from semgrasp.image_io import write_depth, write_image
+from semgrasp.core.image_io import write_depth, write_image
 from semgrasp.models import build_model
+from semgrasp.models.checkpoint import save_checkpoint
 
 
 def _checkpoint(path, mask_mode: str):
@@ -80,7 +80,7 @@ def test_an_8_bit_image_is_not_a_depth_map(tmp_path, scenes, capsys):
 
 
 def _result(width_map, *, grasp=True, maps=True):
-    from semgrasp.task_grasp_pipeline import GraspResult
+    from semgrasp.pipelines.task_grasp import GraspResult
 
     size = 32
     y, x = np.mgrid[0:size, 0:size]
@@ -104,14 +104,14 @@ def _result(width_map, *, grasp=True, maps=True):
 
 
 def _panels(figure):
-    from tests.figure_checks import colour_bars, image_axes
+    from tests.helpers.figure_checks import colour_bars, image_axes
 
     return image_axes(figure), colour_bars(figure)
 
 
 def test_the_figure_titles_every_panel_and_labels_every_colour_bar():
     from semgrasp.commands.predict_grasp import grasp_figure
-    from tests.figure_checks import assert_readable
+    from tests.helpers.figure_checks import assert_readable
 
     width = np.full((32, 32), 0.1, np.float32) * 150
     width[8:16, 16:24] = 0.2 * 150
@@ -150,7 +150,7 @@ def test_a_negative_width_output_keeps_the_bar_from_0_up_and_says_so():
     vmax the map's maximum); now the bar runs upwards from 0 and the title says which pixels
     are below it."""
     from semgrasp.commands.predict_grasp import grasp_figure
-    from tests.figure_checks import assert_readable
+    from tests.helpers.figure_checks import assert_readable
 
     rgb = np.full((48, 64, 3), 90, np.uint8)
     for width in (
@@ -168,7 +168,7 @@ def test_a_negative_width_output_keeps_the_bar_from_0_up_and_says_so():
 
 def test_without_maps_or_a_grasp_the_figure_still_reads():
     from semgrasp.commands.predict_grasp import grasp_figure
-    from tests.figure_checks import assert_readable
+    from tests.helpers.figure_checks import assert_readable
 
     rgb = np.full((48, 64, 3), 90, np.uint8)
     anchors = grasp_figure(rgb, _result(None, maps=False))  # an anchor network: no dense maps

@@ -1,14 +1,10 @@
 import json
-import sys
-from pathlib import Path
 
 import pytest
 
-sys.path.insert(0, str(Path(__file__).parents[1] / "models"))
-from grasp_scenes import write_clutter_folder  # noqa: E402
-
-from semgrasp.cli import main  # noqa: E402
-from semgrasp.sim.grasp_methods import build_method  # noqa: E402
+from semgrasp.cli import main
+from semgrasp.pipelines.methods import build_method
+from tests.helpers.grasp_scenes import write_clutter_folder
 
 SHORT = ["data.size=64", "train.phases=[{epochs: 1, batch_size: 3}]"]
 

@@ -11,8 +11,8 @@ from pathlib import Path
 
 import pytest
 
-from semgrasp import records
 from semgrasp.cli import main
+from semgrasp.core import records
 from semgrasp.eval.scoring import load_suite
 
 RECORDS = Path(__file__).resolve().parents[1] / "data" / "records"

@@ -4,18 +4,15 @@ traceback, and leaves nothing behind (issue #17's cases)."""
 from __future__ import annotations
 
 import sys
-from pathlib import Path
 
 import pytest
 import torch
 
-sys.path.insert(0, str(Path(__file__).parents[1] / "models"))
-from grasp_scenes import write_clutter_folder  # noqa: E402
-
-from semgrasp.checkpoint import load_checkpoint, save_checkpoint  # noqa: E402
 from semgrasp.cli import main
-from semgrasp.models import build_model  # noqa: E402
-from tests.commands.conftest import write_shapes_voc  # noqa: E402
+from semgrasp.models import build_model
+from semgrasp.models.checkpoint import load_checkpoint, save_checkpoint
+from tests.commands.conftest import write_shapes_voc
+from tests.helpers.grasp_scenes import write_clutter_folder
 
 SEG_OPTIONS = {"width_mult": 0.5, "decoder_channels": 16, "low_project_channels": 8}
 TINY_SEG = [

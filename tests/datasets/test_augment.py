@@ -3,6 +3,7 @@ import math
 import numpy as np
 import pytest
 
+from semgrasp.core.errors import SemgraspError
 from semgrasp.datasets.augment import (
     RECIPES,
     Recipe,
@@ -14,8 +15,7 @@ from semgrasp.datasets.augment import (
     warp_sample,
 )
 from semgrasp.datasets.sample import Instance, Sample
-from semgrasp.errors import SemgraspError
-from semgrasp.geometry import angle_diff, rotation_matrix
+from semgrasp.grasps.geometry import angle_diff, rotation_matrix
 
 
 def _scene(height=48, width=64):

@@ -1,12 +1,12 @@
 import numpy as np
 import pytest
 
+from semgrasp.core.errors import DataError
 from semgrasp.datasets.catalogue import (
     SIDES,
     grasp_candidates,
     load_catalogue,
 )
-from semgrasp.errors import DataError
 
 
 def test_bundled_catalogue_has_enough_classes():

@@ -2,9 +2,9 @@ import json
 
 import pytest
 
+from semgrasp.core.errors import SemgraspError
 from semgrasp.datasets.check import check_dataset, detect_format
 from semgrasp.datasets.convert import convert
-from semgrasp.errors import SemgraspError
 
 SQUARE = [[10, 10], [30, 10], [30, 30], [10, 30]]
 

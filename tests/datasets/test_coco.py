@@ -8,10 +8,10 @@ from PIL import Image
 from pycocotools.coco import COCO
 from pycocotools.cocoeval import COCOeval
 
+from semgrasp.core.errors import DataError
 from semgrasp.datasets.coco import COCOReader, COCOWriter
 from semgrasp.datasets.convert import convert
 from semgrasp.datasets.sample import Instance, Sample
-from semgrasp.errors import DataError
 
 # pycocotools' decoder (annToMask) trips a numpy 2 DeprecationWarning inside its C code.
 pytestmark = pytest.mark.filterwarnings("ignore:__array__ implementation:DeprecationWarning")

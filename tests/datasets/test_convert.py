@@ -8,9 +8,9 @@ from pathlib import Path
 
 import pytest
 
+from semgrasp.core.errors import SemgraspError
 from semgrasp.datasets.convert import JOURNAL, convert
-from semgrasp.errors import SemgraspError
-from tests.datasets.conftest import tree
+from tests.helpers.labelme_folder import tree
 
 SQUARE = [[10, 10], [30, 10], [30, 30], [10, 30]]
 

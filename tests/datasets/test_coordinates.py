@@ -1,8 +1,8 @@
 import numpy as np
 import pytest
 
+from semgrasp.core.errors import DataError
 from semgrasp.datasets.coordinates import check_grasps, check_points, json_numbers
-from semgrasp.errors import DataError
 
 
 @pytest.mark.parametrize(

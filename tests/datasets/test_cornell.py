@@ -6,6 +6,8 @@ import numpy as np
 import pytest
 import shapely
 
+from semgrasp.core.errors import DataError
+from semgrasp.core.image_io import read_depth, write_image
 from semgrasp.datasets.cornell import (
     CornellReader,
     CornellWriter,
@@ -16,9 +18,7 @@ from semgrasp.datasets.cornell import (
 )
 from semgrasp.datasets.formats import reader_class, writer_class
 from semgrasp.datasets.sample import DataWarning, Instance, Sample
-from semgrasp.errors import DataError
-from semgrasp.geometry import angle_diff, polygons
-from semgrasp.image_io import read_depth, write_image
+from semgrasp.grasps.geometry import angle_diff, polygons
 
 
 def file_corners(path) -> np.ndarray:

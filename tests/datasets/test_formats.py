@@ -3,6 +3,7 @@ import sys
 
 import pytest
 
+from semgrasp.core.errors import DataError, SemgraspError
 from semgrasp.datasets.formats import (
     FORMATS,
     FormatSpec,
@@ -17,7 +18,6 @@ from semgrasp.datasets.formats import (
     register_format,
     writer_class,
 )
-from semgrasp.errors import DataError, SemgraspError
 
 
 def test_builtin_formats_are_registered_lazily():

@@ -1,4 +1,4 @@
-"""Property-based fuzzing of every dataset reader (hypothesis; the harness is tests/fuzzing.py).
+"""Property-based fuzzing of every dataset reader (hypothesis; harness: tests/helpers/fuzzing.py).
 
 Each strategy writes a small valid dataset of its format (images 8–32 px) and breaks up to
 two of its files: JSON values of the wrong type, special numbers, missing keys, duplicate
@@ -28,7 +28,7 @@ from semgrasp.datasets.cornell import CornellReader
 from semgrasp.datasets.jacquard import JacquardReader
 from semgrasp.datasets.labelme import SHAPE_TYPES, LabelMeReader
 from semgrasp.datasets.voc import VOCReader
-from tests.fuzzing import (
+from tests.helpers.fuzzing import (
     ROOT,
     WORLD,
     Case,

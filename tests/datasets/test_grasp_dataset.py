@@ -1,15 +1,11 @@
 import math
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
 import torch
 
-sys.path.insert(0, str(Path(__file__).parents[1] / "models"))
-from grasp_scenes import make_scene, table_depth  # noqa: E402
-
-from semgrasp.datasets.grasp_dataset import (  # noqa: E402
+from semgrasp.core.errors import SemgraspError
+from semgrasp.datasets.grasp_dataset import (
     GraspDataset,
     ViewSettings,
     blank_outside,
@@ -17,8 +13,8 @@ from semgrasp.datasets.grasp_dataset import (  # noqa: E402
     support_plane,
     view_matrix,
 )
-from semgrasp.errors import SemgraspError  # noqa: E402
-from semgrasp.grasp_task import GraspAccuracy, GraspTargets, decode_outputs  # noqa: E402
+from semgrasp.training.grasp_task import GraspAccuracy, GraspTargets, decode_outputs
+from tests.helpers.grasp_scenes import make_scene, table_depth
 
 
 def test_ground_truth_maps_decode_back_to_correct_grasps_in_image_pixels():

@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 
 from semgrasp.cli import main
+from semgrasp.core.image_io import read_depth, write_image
 from semgrasp.datasets.cornell import read_rectangles, write_rectangles
 from semgrasp.datasets.jacquard import read_jacquard_grasps, write_jacquard_grasps
-from semgrasp.geometry import angle_diff, from_corners
-from semgrasp.image_io import read_depth, write_image
+from semgrasp.grasps.geometry import angle_diff, from_corners
 
 POSITIVES = np.array([[20.0, 20.0, 0.3, 20.0, 8.0], [40.0, 30.0, -1.2, 15.0, 6.0]])
 NEGATIVES = np.array([[30.0, 25.0, 1.0, 10.0, 5.0]])

@@ -16,12 +16,12 @@ import pytest
 from PIL import Image
 
 from semgrasp.cli import main
+from semgrasp.core.errors import DataError
 from semgrasp.datasets.coco import COCOReader
 from semgrasp.datasets.convert import WorkerDied, convert
 from semgrasp.datasets.cornell import CornellReader
 from semgrasp.datasets.labelme import LabelMeReader
-from semgrasp.errors import DataError
-from tests.datasets.conftest import LabelMeFolder, tree
+from tests.helpers.labelme_folder import LabelMeFolder, tree
 
 SQUARE = [[10, 10], [30, 10], [30, 30], [10, 30]]
 

@@ -7,11 +7,11 @@ import math
 import numpy as np
 import pytest
 
+from semgrasp.core.errors import DataError
 from semgrasp.datasets.formats import reader_class, writer_class
 from semgrasp.datasets.jacquard import read_jacquard_grasps, write_jacquard_grasps
 from semgrasp.datasets.sample import Instance, Sample
-from semgrasp.errors import DataError
-from semgrasp.geometry import angle_diff
+from semgrasp.grasps.geometry import angle_diff
 
 STEM = "0_1a1ec1cfe633adcdebbf11b1629fc16a"
 

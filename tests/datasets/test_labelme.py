@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 from PIL import Image
 
+from semgrasp.core.errors import DataError
 from semgrasp.datasets.labelme import (
     LabelMeReader,
     LabelMeWriter,
@@ -14,8 +15,7 @@ from semgrasp.datasets.labelme import (
     rasterise_shape,
 )
 from semgrasp.datasets.sample import IGNORE_INDEX, Instance, Sample
-from semgrasp.errors import DataError
-from semgrasp.geometry import to_corners
+from semgrasp.grasps.geometry import to_corners
 
 SQUARE = [[10, 10], [30, 10], [30, 30], [10, 30]]
 

@@ -1,6 +1,7 @@
 import numpy as np
 import pytest
 
+from semgrasp.core.errors import DataError
 from semgrasp.datasets.sample import (
     BACKGROUND,
     IGNORE_INDEX,
@@ -10,7 +11,6 @@ from semgrasp.datasets.sample import (
     as_grasps,
     empty_grasps,
 )
-from semgrasp.errors import DataError
 
 
 def box(shape, rows, cols):

@@ -6,10 +6,11 @@ import numpy as np
 import pytest
 import torch
 
+from semgrasp.core.errors import DataError
+from semgrasp.core.preprocessing import letterbox
 from semgrasp.datasets.sample import Sample
-from semgrasp.datasets.segmentation_dataset import SegmentationDataset, VOCSource, letterbox
+from semgrasp.datasets.segmentation_dataset import SegmentationDataset, VOCSource
 from semgrasp.datasets.shapes import SHAPE_CLASSES, make_shapes
-from semgrasp.errors import DataError
 
 
 def write_voc(folder, samples, val_fraction=0.25):

@@ -6,6 +6,7 @@ import json
 
 import pytest
 
+from semgrasp.core.errors import DataError
 from semgrasp.datasets.splits import (
     cornell_stem,
     image_wise_split,
@@ -22,7 +23,6 @@ from semgrasp.datasets.splits import (
     write_split,
     write_split_lists,
 )
-from semgrasp.errors import DataError
 
 STEMS = [f"pcd{i:04d}" for i in range(100, 200)]
 # neighbouring Cornell ids often show the same object: 4 consecutive images per object here

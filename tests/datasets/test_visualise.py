@@ -15,7 +15,7 @@ from semgrasp.datasets.visualise import (
     save_figure,
 )
 from semgrasp.datasets.voc import voc_colormap
-from tests.figure_checks import assert_readable
+from tests.helpers.figure_checks import assert_readable
 
 NAMES = [BACKGROUND, "can", "soap", "screwdriver", "tea_box"]
 

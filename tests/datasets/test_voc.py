@@ -4,11 +4,11 @@ import numpy as np
 import pytest
 from PIL import Image
 
+from semgrasp.core.errors import DataError
 from semgrasp.datasets.convert import convert
 from semgrasp.datasets.sample import IGNORE_INDEX, Instance, Sample
 from semgrasp.datasets.splits import image_wise_split
 from semgrasp.datasets.voc import VOCReader, VOCWriter, voc_colormap, write_palette_png
-from semgrasp.errors import DataError
 
 
 @pytest.fixture

@@ -7,9 +7,9 @@ import json
 import numpy as np
 import pytest
 
+from semgrasp.core.errors import DataError
 from semgrasp.datasets.cornell import write_rectangles
 from semgrasp.datasets.jacquard import write_jacquard_grasps
-from semgrasp.errors import DataError
 from semgrasp.eval import RectangleMetric
 from semgrasp.eval.grasp_files import read_predictions, score_predictions
 

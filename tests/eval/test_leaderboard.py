@@ -24,7 +24,7 @@ from typing import Any
 
 import pytest
 
-from semgrasp.errors import DataError
+from semgrasp.core.errors import DataError
 from semgrasp.eval.leaderboard import build_leaderboard, load_references
 from semgrasp.eval.record_frame import collect_records
 from semgrasp.eval.record_metrics import METRICS, metric_value

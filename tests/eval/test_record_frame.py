@@ -188,7 +188,7 @@ def test_every_report_figure_reads(tmp_path):
     """No label overprints another, none is cut, none covers a plot; percentages from 0 to
     100; every point of a scatter named once in its panel's legend."""
     from semgrasp.eval.report_plots import report_figures
-    from tests.figure_checks import assert_readable
+    from tests.helpers.figure_checks import assert_readable
 
     board = build_leaderboard(*collect_records([RECORDS]))
     figures = report_figures(board)

@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from semgrasp.errors import DataError
+from semgrasp.core.errors import DataError
 from semgrasp.eval import RectangleMetric
 
 GT = np.array([[50.0, 50.0, 0.0, 10.0, 2.0]])

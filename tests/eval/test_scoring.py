@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from semgrasp.errors import DataError
+from semgrasp.core.errors import DataError
 from semgrasp.eval.record_metrics import metric_value
 from semgrasp.eval.scoring import junit_xml, load_suite, parse_check, result_fields, run_suite
 

@@ -5,13 +5,13 @@ from __future__ import annotations
 import torch
 from torch import nn
 
+from semgrasp.core.preprocessing import normalise_image
 from semgrasp.eval.speed import (
     Candidate,
     ModelSpec,
     benchmark,
     count_flops,
     count_parameters,
-    normalise,
     time_alternately,
 )
 
@@ -65,7 +65,7 @@ def test_end_to_end_can_never_be_faster_than_its_network_stage():
 
 def test_normalise_matches_the_model_input_convention():
     images = torch.full((1, 2, 2, 3), 255, dtype=torch.uint8).numpy()
-    out = normalise(images)
+    out = normalise_image(images)
     assert out.shape == (1, 3, 2, 2)
     assert abs(out[0, 0, 0, 0] - (1 - 0.485) / 0.229) < 1e-5
 

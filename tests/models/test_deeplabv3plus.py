@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 import torch
 
-from semgrasp.errors import DataError
+from semgrasp.core.errors import DataError
 from semgrasp.models import build_model, list_models, model_info
 from semgrasp.models.affm import AFFM
 from semgrasp.models.cbam import CBAM

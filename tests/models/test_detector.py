@@ -1,17 +1,13 @@
-import sys
-from pathlib import Path
-
 import numpy as np
 import pytest
 import torch
 
-sys.path.insert(0, str(Path(__file__).parent))
-from grasp_scenes import CLASSES, make_scene  # noqa: E402
-
-from semgrasp.detection_task import DetectionTask, detection_config, sample_boxes  # noqa: E402
-from semgrasp.engine import Engine  # noqa: E402
-from semgrasp.models import build_model, list_models, model_info  # noqa: E402
-from semgrasp.models.detector import Detector, boxes_to_image, target_box  # noqa: E402
+from semgrasp.datasets.sample import sample_boxes
+from semgrasp.models import build_model, list_models, model_info
+from semgrasp.models.detector import Detector, boxes_to_image, target_box
+from semgrasp.training.detection_task import DetectionTask, detection_config
+from semgrasp.training.engine import Engine
+from tests.helpers.grasp_scenes import CLASSES, make_scene
 
 
 def test_ssdlite_is_registered_with_its_reference_parameter_count():

@@ -7,14 +7,14 @@ import json
 import pytest
 import torch
 
-from semgrasp.checkpoint import (
+from semgrasp.core.errors import DataError, SemgraspError
+from semgrasp.models import build_model
+from semgrasp.models.checkpoint import (
     content_checksum,
     load_checkpoint,
     model_from_checkpoint,
     save_checkpoint,
 )
-from semgrasp.errors import DataError, SemgraspError
-from semgrasp.models import build_model
 from semgrasp.models.pretrained import (
     DEFAULT_ZOO,
     add_to_zoo,
@@ -112,7 +112,7 @@ def test_zoo_commands_list_verify_and_fail_on_damage(zoo, capsys):
 def test_the_shipped_manifest_lists_every_method_default():
     """The names the methods default to (`ZOO_DEFAULTS` and per-method ones) are in the
     shipped zoo, and every shipped file matches its sha256 and loads."""
-    from semgrasp.sim.grasp_methods import METHODS, ZOO_DEFAULTS
+    from semgrasp.pipelines.methods import METHODS, ZOO_DEFAULTS
 
     names = {e.name for e in zoo_entries(DEFAULT_ZOO)}
     wanted = set(ZOO_DEFAULTS.values())
@@ -124,7 +124,7 @@ def test_the_shipped_manifest_lists_every_method_default():
 
 
 def test_methods_default_to_the_zoo_and_say_so_when_it_lacks_a_model(tmp_path, monkeypatch):
-    from semgrasp.sim.grasp_methods import METHODS, build_method, zoo_options
+    from semgrasp.pipelines.methods import METHODS, build_method, zoo_options
 
     folder = tmp_path / "zoo"
     _grasp_checkpoint(tmp_path / "run" / "last.pt")

@@ -22,7 +22,7 @@ def test_slice(tmp_path_factory):
 
 @pytest.mark.parametrize("name", [e.name for e in zoo_entries(DEFAULT_ZOO)])
 def test_each_zoo_model_matches_its_record(name, test_slice):
-    from semgrasp.zoo_scoring import TOLERANCE, differences, jsonable, score_model
+    from semgrasp.pipelines.zoo_scoring import TOLERANCE, differences, jsonable, score_model
 
     (entry,) = [e for e in zoo_entries(DEFAULT_ZOO) if e.name == name]
     recorded = entry.records[f"clutter-v1/test[:{SLICE}]"]

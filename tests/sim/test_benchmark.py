@@ -6,7 +6,7 @@ import json
 
 import pytest
 
-from semgrasp.errors import DataError, SemgraspError
+from semgrasp.core.errors import DataError, SemgraspError
 from semgrasp.sim.benchmark import benchmark_names, load_benchmark
 
 

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from semgrasp.datasets.catalogue import Part, SampledObject, load_catalogue
-from semgrasp.geometry import angle_diff
+from semgrasp.grasps.geometry import angle_diff
 from semgrasp.sim.camera_geometry import top_down
 
 pytestmark = pytest.mark.sim

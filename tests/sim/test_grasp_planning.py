@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from semgrasp.geometry import wrap_angle
+from semgrasp.grasps.geometry import wrap_angle
 from semgrasp.sim.camera_geometry import intrinsics, project
 from semgrasp.sim.grasp_trials import GraspSettings, plan_grasp
 from semgrasp.sim.gripper import DEFAULT_GRIPPER
@@ -98,7 +98,7 @@ def test_fingertips_stay_above_the_table():
 
 
 def test_mask_box_is_the_box_of_the_largest_region():
-    from semgrasp.sim.grasp_methods import mask_box
+    from semgrasp.pipelines.methods import mask_box
 
     mask = np.zeros((20, 30), bool)
     mask[2:4, 2:4] = True  # a small region

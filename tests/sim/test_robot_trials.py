@@ -7,7 +7,7 @@ import pytest
 
 from semgrasp.datasets.catalogue import Part, SampledObject, load_catalogue
 from semgrasp.sim.camera_geometry import project
-from semgrasp.sim.grasp_methods import OracleMethod
+from semgrasp.sim.grasp_methods import OracleMethod, observation_truth
 from semgrasp.sim.grasp_trials import (
     FAILURES,
     GraspPlan,
@@ -85,7 +85,8 @@ def test_scripted_grasp_lifts_the_box_only_when_the_fingers_close(robot, close):
 
 def test_oracle_grasp_through_the_camera_succeeds(robot):
     observation = robot.observe()
-    result = OracleMethod()(observation.rgb, observation.depth, "small_box", observation)
+    truth = observation_truth(observation, "small_box")
+    result = OracleMethod()(observation.rgb, observation.depth, "small_box", truth)
     assert result.grasp is not None and result.mask.sum() > 100
     plan = plan_grasp(result.grasp, observation)
     assert plan.position[:2] == pytest.approx([0.0, 0.0], abs=0.01)  # the middle of the box
@@ -101,7 +102,8 @@ def test_a_too_narrow_opening_lands_on_the_box(robot):
 
 def test_lifting_a_box_of_another_class_is_the_wrong_object(robot):
     observation = robot.observe()
-    result = OracleMethod()(observation.rgb, observation.depth, "small_box", observation)
+    truth = observation_truth(observation, "small_box")
+    result = OracleMethod()(observation.rgb, observation.depth, "small_box", truth)
     outcome = execute_plan(robot, plan_grasp(result.grasp, observation), "can", GraspSettings())
     assert outcome["outcome"] == "wrong_object"
 
@@ -167,8 +169,9 @@ class _RaisedSurface:
 @pytest.mark.parametrize("variant", ["mask", "alone", "box", "gt-mask", "gt-box"])
 def test_pipeline_methods_grasp_through_the_robot(robot, variant):
     from semgrasp.datasets.grasp_dataset import ViewSettings
-    from semgrasp.sim.grasp_methods import GroundTruthMaskMethod, PipelineMethod, box_crop_method
-    from semgrasp.task_grasp_pipeline import GraspNet, TaskGraspPipeline
+    from semgrasp.pipelines.methods import GroundTruthMethod, PipelineMethod, mask_box
+    from semgrasp.pipelines.task_grasp import BoxCropPipeline, GraspNet, TaskGraspPipeline
+    from semgrasp.sim.grasp_methods import observation_truth
 
     observation = robot.observe()
     classes = ["_background_", *load_catalogue().class_names]
@@ -179,11 +182,16 @@ def test_pipeline_methods_grasp_through_the_robot(robot, variant):
     method = {
         "mask": PipelineMethod(segmenting),
         "alone": PipelineMethod(TaskGraspPipeline(None, net, "none")),
-        "box": box_crop_method(segmenting, net),
-        "gt-mask": GroundTruthMaskMethod(net),
-        "gt-box": GroundTruthMaskMethod(net, box=True),
+        "box": PipelineMethod(
+            BoxCropPipeline(
+                net, lambda rgb, depth, t: mask_box(segmenting.target_mask(observation.semantic, t))
+            )
+        ),
+        "gt-mask": GroundTruthMethod(net),
+        "gt-box": GroundTruthMethod(net, box=True),
     }[variant]
-    result = method(observation.rgb, observation.depth, "small_box", observation)
+    truth = observation_truth(observation, "small_box")
+    result = method(observation.rgb, observation.depth, "small_box", truth)
     assert result.grasp is not None and result.times["total"] > 0
     cx, cy = (int(round(v)) for v in result.grasp[:2])
     assert observation.segmentation[cy, cx] == 1  # on the box, the only raised surface

@@ -7,7 +7,7 @@ import pytest
 from PIL import Image
 
 from semgrasp.cli import main
-from semgrasp.image_io import read_depth
+from semgrasp.core.image_io import read_depth
 from semgrasp.sim.camera_geometry import back_project
 
 pytestmark = [pytest.mark.sim, pytest.mark.slow]
@@ -98,7 +98,7 @@ def test_depth_agrees_with_the_camera_geometry(dataset):
 
 
 def test_refuses_a_non_empty_folder(dataset):
-    from semgrasp.errors import SemgraspError
+    from semgrasp.core.errors import SemgraspError
     from semgrasp.sim.synth import generate
 
     with pytest.raises(SemgraspError, match="not empty"):

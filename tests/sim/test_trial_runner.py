@@ -2,7 +2,7 @@
 
 import pytest
 
-from semgrasp.errors import SemgraspError
+from semgrasp.core.errors import SemgraspError
 from semgrasp.sim.grasp_trials import summarise
 from semgrasp.sim.trial_runner import merge_records, parse_shard, shard_indices, wilson_interval
 

@@ -7,11 +7,12 @@ import contextlib
 import datetime as dt
 import os
 import re
-from collections.abc import Callable, Iterator
+import sys
+from collections.abc import Callable, Iterator, Mapping
 from pathlib import Path
 from typing import Any
 
-from semgrasp.errors import SemgraspError
+from semgrasp.core.errors import SemgraspError
 
 
 def parse_size(
@@ -45,10 +46,36 @@ def folder_images(folder: Path) -> list[Path]:
 
 def add_device_argument(parser: argparse.ArgumentParser) -> None:
     """``--device``, the same on every command: ``auto`` (the GPU when there is one, else the
-    CPU), ``cpu``, ``cuda``, ``cuda:1`` …; resolve it with `semgrasp.distributed.pick_device`."""
+    CPU), ``cpu``, ``cuda``, ``cuda:1`` …; resolve it with
+    `semgrasp.training.distributed.pick_device`."""
     parser.add_argument(
         "--device", default="auto", help="auto (default: a GPU when there is one), cpu, cuda …"
     )
+
+
+def print_epoch(line: Mapping[str, Any]) -> None:
+    """A training epoch's metrics line on stderr (the engine's ``on_epoch``)."""
+    parts = [f"epoch {line['epoch']}/{line['epochs']}", f"loss {line['train_loss']:.4f}"]
+    for key, value in (line.get("val") or {}).items():
+        if isinstance(value, float):
+            parts.append(f"{key} {value:.4f}")
+    parts.append(f"{line['seconds']:.1f}s")
+    print("  ".join(parts), file=sys.stderr, flush=True)
+
+
+def batch_progress(loader: Any, label: str) -> Iterator[Any]:
+    """`loader`'s batches under a transient progress bar when stderr is a terminal (the
+    engine's ``batches``)."""
+    if not sys.stderr.isatty():
+        yield from loader
+        return
+    from rich.progress import Progress
+
+    with Progress(transient=True) as progress:
+        bar = progress.add_task(label, total=len(loader))
+        for batch in loader:
+            yield batch
+            progress.advance(bar)
 
 
 @contextlib.contextmanager
@@ -140,8 +167,8 @@ def check_training_config(config: dict[str, Any], task: str, command: str) -> No
     """Refuse, before anything is written, a ``model.name`` that is not registered or is not a
     `task` model, a ``train.device`` this machine does not have, and a ``data.root`` that
     does not exist."""
-    from semgrasp.distributed import pick_device
     from semgrasp.models.registry import list_models, model_info
+    from semgrasp.training.distributed import pick_device
 
     pick_device(str(config["train"].get("device", "auto")))
     name = config["model"]["name"]

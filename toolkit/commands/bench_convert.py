@@ -28,9 +28,9 @@ def configure(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     from rich.console import Console
 
+    from semgrasp.core.errors import SemgraspError
+    from semgrasp.core.records import make_record, write_record
     from semgrasp.datasets.convert_benchmark import run_benchmark
-    from semgrasp.errors import SemgraspError
-    from semgrasp.records import make_record, write_record
 
     fixtures = Path(args.fixtures)
     if not (fixtures / "labelme").is_dir():

@@ -41,7 +41,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 
 def parse_options(texts: list[str]) -> dict[str, Any]:
-    from semgrasp.config import parse_override
+    from semgrasp.core.config import parse_override
 
     options: dict[str, Any] = {}
     for text in texts:
@@ -56,11 +56,11 @@ def execute(kind: str, specs: list, args: argparse.Namespace) -> dict[str, Any]:
     from pathlib import Path
 
     from semgrasp.commands.arguments import parse_size
-    from semgrasp.distributed import pick_device
-    from semgrasp.errors import SemgraspError
+    from semgrasp.core.errors import SemgraspError
+    from semgrasp.core.records import make_record, write_record
     from semgrasp.eval.speed import benchmark
     from semgrasp.models.registry import list_models
-    from semgrasp.records import make_record, write_record
+    from semgrasp.training.distributed import pick_device
 
     args.device = str(pick_device(args.device))  # auto: a GPU when there is one
     unknown = [spec.name for spec in specs if spec.name not in list_models()]

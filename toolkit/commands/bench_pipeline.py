@@ -29,14 +29,14 @@ def run(args: argparse.Namespace) -> int:
     import torch
 
     from semgrasp.commands.arguments import parse_size
+    from semgrasp.core.records import make_record, write_record
     from semgrasp.datasets.grasp_dataset import ViewSettings
-    from semgrasp.distributed import pick_device
     from semgrasp.eval.grasp_eval import latency_stats
     from semgrasp.eval.speed import environment
     from semgrasp.models import build_model
     from semgrasp.models.segmenter import Segmenter
-    from semgrasp.records import make_record, write_record
-    from semgrasp.task_grasp_pipeline import STAGES, GraspNet, TaskGraspPipeline, load_segmenter
+    from semgrasp.pipelines.task_grasp import STAGES, GraspNet, TaskGraspPipeline, load_segmenter
+    from semgrasp.training.distributed import pick_device
 
     args.device = str(pick_device(args.device))  # auto: a GPU when there is one
 

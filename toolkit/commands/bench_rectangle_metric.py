@@ -26,9 +26,9 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from semgrasp.errors import SemgraspError
+    from semgrasp.core.errors import SemgraspError
+    from semgrasp.core.records import make_record, write_record
     from semgrasp.eval.rectangle_bench import run_benchmark
-    from semgrasp.records import make_record, write_record
 
     if min(args.images, args.predictions, args.ground_truths, args.raster_images) < 1:
         raise SemgraspError("--images, --predictions, --ground-truths, --raster-images must be ≥ 1")

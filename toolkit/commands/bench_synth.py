@@ -32,7 +32,7 @@ def run(args: argparse.Namespace) -> int:
     from rich.table import Table
 
     from semgrasp.commands.arguments import parse_size
-    from semgrasp.records import make_record, write_record
+    from semgrasp.core.records import make_record, write_record
     from semgrasp.sim.synth_benchmark import run_synth_benchmark
 
     height, width = parse_size(args.size)

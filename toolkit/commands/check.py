@@ -25,8 +25,8 @@ def configure(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     from rich.console import Console
 
+    from semgrasp.core.records import make_record, write_record
     from semgrasp.datasets.check import check_dataset
-    from semgrasp.records import make_record, write_record
 
     console = Console(soft_wrap=True)
     with console.status("checking…"):

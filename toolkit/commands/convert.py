@@ -6,7 +6,7 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from semgrasp.errors import SemgraspError
+from semgrasp.core.errors import SemgraspError
 
 # Dedicated flags → (side, option name): passed to the reader ("read") or writer ("write")
 # when that class declares the option; a flag the chosen formats do not take is an error.
@@ -198,8 +198,8 @@ def run_conversion(args: argparse.Namespace, **engine_options: Any) -> int:
     from rich.console import Console
 
     from semgrasp.commands.arguments import progress_bar
+    from semgrasp.core.records import make_record, write_record
     from semgrasp.datasets.convert import convert
-    from semgrasp.records import make_record, write_record
 
     read_options, write_options = collect_options(args)
     with progress_bar(f"{args.from_format} → {args.to_format}", quiet=args.quiet) as progress:

@@ -21,8 +21,8 @@ def run(args: argparse.Namespace) -> int:
     from rich.console import Console
     from rich.table import Table
 
+    from semgrasp.core.records import make_record, write_record
     from semgrasp.doctor import FAIL, checks_to_json, run_doctor
-    from semgrasp.records import make_record, write_record
 
     console = Console()
     with console.status("checking the installation…"):

@@ -26,13 +26,13 @@ def run(args: argparse.Namespace) -> int:
     import numpy as np
     import torch
 
-    from semgrasp.checkpoint import record_dir
+    from semgrasp.core.errors import SemgraspError
+    from semgrasp.core.records import device_facts, make_record, write_record
     from semgrasp.datasets.grasp_dataset import ClutterSource
-    from semgrasp.detection_task import score_detector
-    from semgrasp.distributed import pick_device
-    from semgrasp.errors import SemgraspError
+    from semgrasp.models.checkpoint import record_dir
     from semgrasp.models.detector import Detector
-    from semgrasp.records import device_facts, make_record, write_record
+    from semgrasp.training.detection_task import score_detector
+    from semgrasp.training.distributed import pick_device
 
     args.device = str(pick_device(args.device))  # auto: a GPU when there is one
 

@@ -46,9 +46,9 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 def folds_for(args: argparse.Namespace, fmt: str) -> tuple[list, dict]:
     """The (train, val) folds to score and how they were made."""
+    from semgrasp.core.errors import SemgraspError
     from semgrasp.datasets import splits
     from semgrasp.datasets.grasp_dataset import ClutterSource, CornellSource
-    from semgrasp.errors import SemgraspError
 
     if args.split_file:
         folds = splits.read_split(args.split_file)
@@ -92,13 +92,13 @@ def run(args: argparse.Namespace) -> int:
 
     import numpy as np
 
-    from semgrasp.checkpoint import load_checkpoint, record_dir
+    from semgrasp.core.errors import SemgraspError
+    from semgrasp.core.records import device_facts, make_record, write_record
     from semgrasp.datasets.grasp_dataset import ClutterSource, CornellSource
-    from semgrasp.distributed import pick_device
-    from semgrasp.errors import SemgraspError
     from semgrasp.eval.grasp_eval import evaluate_grasp_net
-    from semgrasp.records import device_facts, make_record, write_record
-    from semgrasp.task_grasp_pipeline import GraspNet
+    from semgrasp.models.checkpoint import load_checkpoint, record_dir
+    from semgrasp.pipelines.task_grasp import GraspNet
+    from semgrasp.training.distributed import pick_device
 
     args.device = str(pick_device(args.device))  # auto: a GPU when there is one
 
@@ -203,8 +203,8 @@ def _prediction_saver(folder: Path):
     ground-truth grasps | with the top prediction (rectangles with thick jaw edges)."""
     import numpy as np
 
+    from semgrasp.core.image_io import write_image
     from semgrasp.datasets.visualise import draw_grasps
-    from semgrasp.image_io import write_image
 
     def save(image_id: str, image, predicted, truth) -> None:
         stem, _, item = image_id.rpartition("#")

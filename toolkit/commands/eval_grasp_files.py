@@ -37,12 +37,12 @@ def configure(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     import sys
 
+    from semgrasp.core.errors import SemgraspError
+    from semgrasp.core.records import write_record
     from semgrasp.datasets.formats import reader_class
     from semgrasp.datasets.splits import read_split
-    from semgrasp.errors import SemgraspError
     from semgrasp.eval.grasp_files import read_predictions, score_predictions
     from semgrasp.eval.rectangle_metric import RectangleMetric
-    from semgrasp.records import write_record
 
     options = {"depth": "none"} if args.gt_format in ("cornell", "jacquard") else {}
     reader = reader_class(args.gt_format)(

@@ -28,17 +28,17 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from semgrasp.checkpoint import model_from_checkpoint, record_dir
     from semgrasp.commands.arguments import parse_size
+    from semgrasp.core.errors import DataError
+    from semgrasp.core.image_io import write_image
+    from semgrasp.core.records import device_facts, make_record, write_record
     from semgrasp.datasets.segmentation_dataset import VOCSource
     from semgrasp.datasets.voc import overlay, write_palette_png
-    from semgrasp.distributed import pick_device
-    from semgrasp.errors import DataError
     from semgrasp.eval.segmentation_plot import plot_confusion
-    from semgrasp.image_io import write_image
+    from semgrasp.models.checkpoint import model_from_checkpoint, record_dir
     from semgrasp.models.segmenter import Segmenter
-    from semgrasp.records import device_facts, make_record, write_record
-    from semgrasp.segmentation_task import score_segmenter
+    from semgrasp.training.distributed import pick_device
+    from semgrasp.training.segmentation_task import score_segmenter
 
     checkpoint_path = Path(args.checkpoint)
     chosen = parse_size(args.size, square=True)[0] if args.size is not None else None

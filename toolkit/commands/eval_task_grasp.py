@@ -76,17 +76,52 @@ REM_ROW = "multi-task REM (grasp class = target)"
 BOX_OF_MASK = "GR-ConvNet on the box of the predicted mask"
 
 
+def _rows(args: argparse.Namespace) -> list[tuple[str, str, dict[str, object]]]:
+    """(row name, registered method, its options) of every row the given models make, in the
+    table's order (`semgrasp.pipelines.methods`: the names `sim grasp` runs too)."""
+    grasp = {"grasp_net": args.grasp}
+    rows = [
+        ("GR-ConvNet alone", "grcnn", grasp),
+        ("GR-ConvNet on the ground-truth box", "gt-box-grcnn", grasp),
+    ]
+    if args.seg:
+        rows.append((BOX_OF_MASK, "box-grcnn", {**grasp, "segmenter": args.seg}))
+    # "blank": the paper's structure, the plain network on the blanked image; "blank-trained":
+    # a network trained on blanked images (--blank-grasp); "channel": the mask as an input
+    for mode, net in (
+        ("blank", args.grasp),
+        ("blank-trained", args.blank_grasp),
+        ("channel", args.channel_grasp),
+    ):
+        if not net:
+            continue
+        if args.seg:
+            guided = {"grasp_net": net, "segmenter": args.seg, "mask_dilation": args.mask_dilation}
+            rows.append((f"mask-guided ({mode}, predicted mask)", "mask-grcnn", guided))
+        oracle = f"mask-guided ({mode}, ground-truth mask: oracle)"
+        rows.append((oracle, "gt-mask-grcnn", {"grasp_net": net}))
+    if args.rem:
+        rows.append((REM_ROW, "rem", {"grasp_net": args.rem}))
+    if args.det:
+        fused = {"detector": args.det, "grasp_net": args.yolo_gg_grasp or args.grasp}
+        rows += [
+            (SSD_GRCNN, "ssd-grcnn", {"detector": args.det, **grasp}),
+            (YOLO_GG, "yolo-gg", fused),
+            (YOLO_GG_SERIAL, "yolo-gg-serial", fused),
+        ]
+    return rows
+
+
 def run(args: argparse.Namespace) -> int:
-    from semgrasp.atomic import atomic_write_text
-    from semgrasp.checkpoint import record_dir
     from semgrasp.commands.arguments import zoo_default
+    from semgrasp.core.atomic import atomic_write_text
+    from semgrasp.core.errors import SemgraspError
+    from semgrasp.core.records import device_facts, write_record
     from semgrasp.datasets.grasp_dataset import ClutterSource
-    from semgrasp.distributed import pick_device
-    from semgrasp.errors import SemgraspError
     from semgrasp.eval.task_grasp import evaluate_task_grasp
-    from semgrasp.records import device_facts, write_record
-    from semgrasp.sim.grasp_methods import box_crop_method
-    from semgrasp.task_grasp_pipeline import GraspNet, TaskGraspPipeline, load_segmenter
+    from semgrasp.models.checkpoint import record_dir
+    from semgrasp.pipelines.methods import ModelCache, build_method, mask_mode
+    from semgrasp.training.distributed import pick_device
 
     args.device = str(pick_device(args.device))  # auto: a GPU when there is one
 
@@ -110,76 +145,21 @@ def run(args: argparse.Namespace) -> int:
         setattr(args, option, value)
     if not args.grasp:
         raise SemgraspError("--grasp: give a GR-ConvNet checkpoint (the zoo has none)")
-    alone = TaskGraspPipeline(None, GraspNet.from_checkpoint(args.grasp, args.device), "none")
-    # "blank": the paper's structure, the plain network on the blanked image; "blank-trained":
-    # a network trained on blanked images (--blank-grasp)
-    pipelines = {"blank": (alone.grasp_net, "blank")}
-    if args.blank_grasp:
-        pipelines["blank-trained"] = (
-            GraspNet.from_checkpoint(args.blank_grasp, args.device),
-            "blank",
-        )
-    if args.channel_grasp:
-        pipelines["channel"] = (
-            GraspNet.from_checkpoint(args.channel_grasp, args.device),
-            "channel",
-        )
-    segmenter, classes = (
-        load_segmenter(args.seg, args.device, option="--seg") if args.seg else (None, None)
-    )
-
-    def background(sample):
-        return None if sample.semantic is None else sample.semantic == 0
-
-    methods = {
-        "GR-ConvNet alone": lambda s, t, m, b: alone.predict(s.image, s.depth, t),
-        "GR-ConvNet on the ground-truth box": lambda s, t, m, b: alone.predict(
-            s.image, s.depth, t, box=b
-        ),
-    }
-    if segmenter is not None:
-        segmenting = TaskGraspPipeline(segmenter, alone.grasp_net, "blank", class_names=classes)
-        own_box = box_crop_method(segmenting, alone.grasp_net).pipeline
-        methods[BOX_OF_MASK] = lambda s, t, m, b: own_box.predict(s.image, s.depth, t)
-    for mode, (net, mask_mode) in pipelines.items():
-        oracle = TaskGraspPipeline(None, net, mask_mode)
-        if segmenter is not None:
-            guided = TaskGraspPipeline(
-                segmenter, net, mask_mode, class_names=classes, mask_dilation=args.mask_dilation
+    models = ModelCache(args.device, flags={"segmenter": "--seg", "grasp_net": "--grasp"})
+    for flag, net, wanted in (
+        ("--grasp", args.grasp, "blank"),
+        ("--blank-grasp", args.blank_grasp, "blank"),
+        ("--channel-grasp", args.channel_grasp, "channel"),
+    ):
+        if net and mask_mode(models.grasp_net(net)) != wanted:
+            inputs = models.grasp_net(net).view.inputs
+            raise SemgraspError(
+                f"{flag} {net}: the network takes {inputs!r} inputs; {flag} needs "
+                + ("the mask channel (rgbd-mask)" if wanted == "channel" else "no mask channel")
             )
-            methods[f"mask-guided ({mode}, predicted mask)"] = lambda s, t, m, b, p=guided: (
-                p.predict(s.image, s.depth, t)
-            )
-        methods[f"mask-guided ({mode}, ground-truth mask: oracle)"] = lambda s, t, m, b, p=oracle: (
-            p.predict(s.image, s.depth, t, mask=m, background=background(s))
-        )
-    if args.rem:
-        rem_net = GraspNet.from_checkpoint(args.rem, args.device)
-        if rem_net.anchor_grid is None or not rem_net.anchor_grid.num_classes:
-            raise SemgraspError(f"--rem {args.rem}: not a multi-task REM checkpoint")
-        rem = TaskGraspPipeline(None, rem_net, "none")
-        methods[REM_ROW] = lambda s, t, m, b: rem.predict(s.image, s.depth, t)
-    detector, yolo_gg = None, None
-    if args.det:
-        from semgrasp.models.detector import Detector
-        from semgrasp.task_grasp_pipeline import BoxCropPipeline
-        from semgrasp.yolo_gg_pipeline import YoloGGPipeline
-
-        detector = Detector.from_checkpoint(args.det, args.device)
-        ssd_grcnn = BoxCropPipeline(
-            alone.grasp_net, lambda rgb, depth, target: detector.best_box(rgb, target)
-        )
-        gg_net = (
-            GraspNet.from_checkpoint(args.yolo_gg_grasp, args.device)
-            if args.yolo_gg_grasp
-            else alone.grasp_net
-        )
-        yolo_gg = YoloGGPipeline(detector, gg_net)
-        serial = YoloGGPipeline(detector, gg_net, parallel=False)
-        methods[SSD_GRCNN] = lambda s, t, m, b: ssd_grcnn.predict(s.image, s.depth, t)
-        methods[YOLO_GG] = lambda s, t, m, b: yolo_gg.predict(s.image, s.depth, t)
-        methods[YOLO_GG_SERIAL] = lambda s, t, m, b: serial.predict(s.image, s.depth, t)
-    elif args.by_objects:
+    methods = {label: build_method(name, options, models) for label, name, options in _rows(args)}
+    detector = models.detector(args.det) if args.det else None
+    if args.by_objects and detector is None:
         raise SemgraspError("--by-objects needs a detector (--det)")
     metric = evaluate_task_grasp(source, methods)
     results = metric.compute()
@@ -245,9 +225,13 @@ def run(args: argparse.Namespace) -> int:
         legacy_gt_crop=False,  # queries are never cropped about the labels here
         trained_with_legacy_gt_crop=sorted(
             name
-            for name, net in (("grasp", alone.grasp_net),)
-            + tuple((mode, net) for mode, (net, _) in pipelines.items())
-            if net.legacy_gt_crop
+            for name, net in (
+                ("grasp", args.grasp),
+                ("blank", args.grasp),
+                ("blank-trained", args.blank_grasp),
+                ("channel", args.channel_grasp),
+            )
+            if net and models.grasp_net(net).legacy_gt_crop
         ),
         protocol="one query per (image, class present with grasps); correct when the top-1 "
         "grasp matches a rectangle of an instance of the target class (30°, IoU > 0.25)",
@@ -262,7 +246,7 @@ def run(args: argparse.Namespace) -> int:
 def _same_classes(checkpoint: str, source) -> bool:
     """Whether a model with classes (segmenter, detector, multi-task REM) knows the data's
     classes; models without classes fit any data."""
-    from semgrasp.checkpoint import load_checkpoint
+    from semgrasp.models.checkpoint import load_checkpoint
 
     classes = list(load_checkpoint(checkpoint).get("classes") or [])
     if not classes:

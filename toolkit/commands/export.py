@@ -30,10 +30,10 @@ def run(args: argparse.Namespace) -> int:
     import numpy as np
     import torch
 
-    from semgrasp.checkpoint import model_from_checkpoint
     from semgrasp.commands.arguments import parse_size
-    from semgrasp.errors import SemgraspError
+    from semgrasp.core.errors import SemgraspError
     from semgrasp.models import build_model
+    from semgrasp.models.checkpoint import model_from_checkpoint
     from semgrasp.models.export import OnnxModel, export_onnx
 
     if args.checkpoint:

@@ -37,7 +37,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
 def _pairs(image: Path, depth: Path) -> list[tuple[Path, Path]]:
     """(image, depth) files: one pair, or every image of a folder with ``<stem>.tiff``."""
     from semgrasp.commands.arguments import folder_images
-    from semgrasp.errors import SemgraspError
+    from semgrasp.core.errors import SemgraspError
 
     if not image.exists():
         raise SemgraspError(f"{image}: no such file or folder")
@@ -52,8 +52,8 @@ def read_depth_map(path: Path, max_pixels: int | None):
     """A depth map (float or 16-bit image); an 8-bit or colour image is refused by name."""
     from PIL import Image
 
-    from semgrasp.errors import DataError
-    from semgrasp.image_io import read_depth
+    from semgrasp.core.errors import DataError
+    from semgrasp.core.image_io import read_depth
 
     try:
         with Image.open(path) as image:
@@ -106,7 +106,7 @@ def grasp_figure(rgb, result, *, width_scale: float | None = None):
         grasp_legend_handles,
         new_figure,
     )
-    from semgrasp.geometry import to_corners
+    from semgrasp.grasps.geometry import to_corners
 
     names = [name for name in ("quality", "angle", "width") if name in result.maps]
     figure = new_figure(3.3 * len(names) + 3.9, 3.6)
@@ -194,12 +194,12 @@ def grasp_figure(rgb, result, *, width_scale: float | None = None):
 
 
 def run(args: argparse.Namespace) -> int:
-    from semgrasp.atomic import atomic_write_json
-    from semgrasp.checkpoint import load_checkpoint
-    from semgrasp.distributed import pick_device
-    from semgrasp.errors import SemgraspError
-    from semgrasp.image_io import read_image
-    from semgrasp.task_grasp_pipeline import TaskGraspPipeline
+    from semgrasp.core.atomic import atomic_write_json
+    from semgrasp.core.errors import SemgraspError
+    from semgrasp.core.image_io import read_image
+    from semgrasp.models.checkpoint import load_checkpoint
+    from semgrasp.pipelines.task_grasp import TaskGraspPipeline
+    from semgrasp.training.distributed import pick_device
 
     args.device = str(pick_device(args.device))  # auto: a GPU when there is one
     pairs = _pairs(Path(args.image), Path(args.depth))

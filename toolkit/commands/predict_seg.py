@@ -26,13 +26,13 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from semgrasp.checkpoint import load_checkpoint, model_from_checkpoint
     from semgrasp.commands.arguments import parse_size
+    from semgrasp.core.errors import DataError
+    from semgrasp.core.image_io import read_image, write_image
     from semgrasp.datasets.voc import overlay, write_palette_png
-    from semgrasp.distributed import pick_device
-    from semgrasp.errors import DataError
-    from semgrasp.image_io import read_image, write_image
+    from semgrasp.models.checkpoint import load_checkpoint, model_from_checkpoint
     from semgrasp.models.segmenter import Segmenter
+    from semgrasp.training.distributed import pick_device
 
     chosen = parse_size(args.size, square=True)[0] if args.size is not None else None
     if args.onnx:

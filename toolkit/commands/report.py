@@ -25,7 +25,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from semgrasp.errors import SemgraspError
+    from semgrasp.core.errors import SemgraspError
     from semgrasp.eval.leaderboard import build_leaderboard
     from semgrasp.eval.record_frame import collect_records
     from semgrasp.eval.report_writer import write_report
@@ -46,7 +46,7 @@ def run(args: argparse.Namespace) -> int:
     if args.out:
         written = write_report(board, args.out, title=args.title, plots=not args.no_plots)
     if args.csv:
-        from semgrasp.atomic import atomic_write_text
+        from semgrasp.core.atomic import atomic_write_text
         from semgrasp.eval.record_frame import frame_csv
 
         atomic_write_text(args.csv, frame_csv(board.frame))

@@ -28,7 +28,7 @@ def _suite_path(text: str):
     from importlib import resources
     from pathlib import Path
 
-    from semgrasp.errors import SemgraspError
+    from semgrasp.core.errors import SemgraspError
 
     path = Path(text)
     if path.suffix or path.exists():
@@ -50,8 +50,8 @@ def run(args: argparse.Namespace) -> int:
     import tempfile
     from pathlib import Path
 
-    from semgrasp.atomic import atomic_write_text
-    from semgrasp.errors import SemgraspError
+    from semgrasp.core.atomic import atomic_write_text
+    from semgrasp.core.errors import SemgraspError
 
     if args.metrics:
         from semgrasp.eval.record_metrics import METRICS
@@ -66,6 +66,7 @@ def run(args: argparse.Namespace) -> int:
     if not args.suite:
         raise SemgraspError("--suite: required (a suite YAML, or 'sample')")
     from semgrasp.cli import main
+    from semgrasp.core.records import make_record, write_record
     from semgrasp.eval.scoring import (
         format_table,
         junit_xml,
@@ -73,7 +74,6 @@ def run(args: argparse.Namespace) -> int:
         result_fields,
         run_suite,
     )
-    from semgrasp.records import make_record, write_record
 
     suite_file = _suite_path(args.suite)
     suite = load_suite(suite_file)

@@ -15,8 +15,8 @@ def configure(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     from rich.console import Console
 
-    from semgrasp.errors import DataError, SemgraspError
-    from semgrasp.records import make_record, read_record, write_record
+    from semgrasp.core.errors import DataError, SemgraspError
+    from semgrasp.core.records import make_record, read_record, write_record
     from semgrasp.sim import grasp_trials, viewpoint_trials
     from semgrasp.sim.trial_runner import merge_records
 

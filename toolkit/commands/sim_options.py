@@ -55,7 +55,7 @@ def check_run_options(args: argparse.Namespace) -> tuple[tuple[int, int], tuple[
     """(shard (i, n), image size (width, height)) from the parsed options; errors for bad
     values."""
     from semgrasp.commands.arguments import parse_size
-    from semgrasp.errors import SemgraspError
+    from semgrasp.core.errors import SemgraspError
     from semgrasp.sim.trial_runner import parse_shard
 
     if args.trials < 1:

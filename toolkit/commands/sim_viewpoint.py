@@ -53,9 +53,9 @@ def run(args: argparse.Namespace) -> int:
 
     from semgrasp.commands.arguments import progress_bar
     from semgrasp.commands.sim_options import calibration_options, check_run_options
-    from semgrasp.errors import SemgraspError
-    from semgrasp.image_io import write_image
-    from semgrasp.records import device_facts, make_record, write_record
+    from semgrasp.core.errors import SemgraspError
+    from semgrasp.core.image_io import write_image
+    from semgrasp.core.records import device_facts, make_record, write_record
     from semgrasp.sim.viewpoint_trials import ViewpointSettings, run_viewpoint_trials
 
     shard, size = check_run_options(args)

@@ -46,8 +46,8 @@ def _stems(args: argparse.Namespace, reader) -> list[str]:
     import sys
     from pathlib import Path
 
-    from semgrasp.errors import DataError
-    from semgrasp.paths import check_name
+    from semgrasp.core.errors import DataError
+    from semgrasp.core.paths import check_name
 
     if args.stems:
         try:
@@ -68,9 +68,9 @@ def run(args: argparse.Namespace) -> int:
     import sys
     import warnings
 
+    from semgrasp.core.errors import SemgraspError
     from semgrasp.datasets import splits
     from semgrasp.datasets.formats import reader_class
-    from semgrasp.errors import SemgraspError
 
     if bool(args.stems) == bool(args.dataset):
         raise SemgraspError("give a dataset folder (with --format FORMAT) or --stems FILE")

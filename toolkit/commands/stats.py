@@ -28,8 +28,8 @@ def run(args: argparse.Namespace) -> int:
     from rich.console import Console
     from rich.table import Table
 
+    from semgrasp.core.records import make_record, write_record
     from semgrasp.datasets.stats import dataset_stats, write_bar_chart, write_csv
-    from semgrasp.records import make_record, write_record
 
     console = Console(soft_wrap=True)
     with console.status("counting…"):

@@ -77,7 +77,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from semgrasp.commands.arguments import parse_size, progress_bar
-    from semgrasp.errors import SemgraspError
+    from semgrasp.core.errors import SemgraspError
     from semgrasp.sim.synth import PRESETS, generate
 
     if args.benchmark is not None:
@@ -114,7 +114,7 @@ def run(args: argparse.Namespace) -> int:
 
 def _run_benchmark(args: argparse.Namespace) -> int:
     from semgrasp.commands.arguments import progress_bar
-    from semgrasp.errors import SemgraspError
+    from semgrasp.core.errors import SemgraspError
     from semgrasp.sim.benchmark import make_benchmark
 
     if args.limit is not None and args.limit < 1:
@@ -154,7 +154,7 @@ def _print_summary(summary) -> None:
 
 def _object_range(text: str) -> tuple[int, int]:
     """``"3"`` → (3, 3), ``"2-4"`` → (2, 4); at least one object."""
-    from semgrasp.errors import SemgraspError
+    from semgrasp.core.errors import SemgraspError
 
     low, _, high = text.partition("-")
     try:

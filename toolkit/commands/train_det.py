@@ -27,9 +27,15 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from semgrasp.commands.arguments import check_training_config, run_directory, training_config
-    from semgrasp.detection_task import DetectionTask, detection_config
-    from semgrasp.engine import Engine
+    from semgrasp.commands.arguments import (
+        batch_progress,
+        check_training_config,
+        print_epoch,
+        run_directory,
+        training_config,
+    )
+    from semgrasp.training.detection_task import DetectionTask, detection_config
+    from semgrasp.training.engine import Engine
 
     config = training_config(args, detection_config)
     # Flags are set directly (not as override strings), so no path is ever parsed as YAML.
@@ -41,7 +47,9 @@ def run(args: argparse.Namespace) -> int:
         config["train"]["device"] = args.device
     check_training_config(config, "detection", "train det")
     run_dir = run_directory(args, config)
-    Engine(config, DetectionTask(config), run_dir).fit(resume=args.resume)
+    Engine(
+        config, DetectionTask(config), run_dir, on_epoch=print_epoch, batches=batch_progress
+    ).fit(resume=args.resume)
     board = ", tensorboard/" if config["train"]["tensorboard"] else ""
     print(f"run: {run_dir}  (checkpoints/last.pt, checkpoints/best.pt, metrics.jsonl{board})")
     return 0

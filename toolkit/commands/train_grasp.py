@@ -39,9 +39,15 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from semgrasp.commands.arguments import check_training_config, run_directory, training_config
-    from semgrasp.engine import Engine
-    from semgrasp.grasp_task import GraspTask, grasp_config
+    from semgrasp.commands.arguments import (
+        batch_progress,
+        check_training_config,
+        print_epoch,
+        run_directory,
+        training_config,
+    )
+    from semgrasp.training.engine import Engine
+    from semgrasp.training.grasp_task import GraspTask, grasp_config
 
     config = training_config(args, grasp_config)
     data = config["data"]
@@ -71,7 +77,10 @@ def run(args: argparse.Namespace) -> int:
         config["train"]["device"] = args.device
     check_training_config(config, "grasp", "train grasp")
     run_dir = run_directory(args, config)
-    Engine(config, GraspTask(config), run_dir).fit(resume=args.resume)
+    engine = Engine(
+        config, GraspTask(config), run_dir, on_epoch=print_epoch, batches=batch_progress
+    )
+    engine.fit(resume=args.resume)
     if data["legacy_gt_crop"]:
         print("note: validation used the legacy crop centred on the labels (--legacy-gt-crop)")
     board = ", tensorboard/" if config["train"]["tensorboard"] else ""

@@ -30,9 +30,15 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from semgrasp.commands.arguments import check_training_config, run_directory, training_config
-    from semgrasp.engine import Engine
-    from semgrasp.segmentation_task import SegmentationTask, segmentation_config
+    from semgrasp.commands.arguments import (
+        batch_progress,
+        check_training_config,
+        print_epoch,
+        run_directory,
+        training_config,
+    )
+    from semgrasp.training.engine import Engine
+    from semgrasp.training.segmentation_task import SegmentationTask, segmentation_config
 
     config = training_config(args, segmentation_config)
     # Flags are set directly (not as override strings), so no path is ever parsed as YAML.
@@ -49,7 +55,9 @@ def run(args: argparse.Namespace) -> int:
     check_training_config(config, "segmentation", "train seg")
     run_dir = run_directory(args, config)
     task = SegmentationTask(config)
-    Engine(config, task, run_dir).fit(resume=args.resume)
+    Engine(config, task, run_dir, on_epoch=print_epoch, batches=batch_progress).fit(
+        resume=args.resume
+    )
     board = ", tensorboard/" if config["train"]["tensorboard"] else ""
     print(f"run: {run_dir}  (checkpoints/last.pt, checkpoints/best.pt, metrics.jsonl{board})")
     return 0

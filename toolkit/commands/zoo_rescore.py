@@ -27,7 +27,7 @@ def record_key(data, split: str) -> str:
     import json
     from pathlib import Path
 
-    from semgrasp.errors import DataError
+    from semgrasp.core.errors import DataError
 
     path = Path(data) / "synth.json"
     try:
@@ -40,9 +40,9 @@ def record_key(data, split: str) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
-    from semgrasp.errors import SemgraspError
+    from semgrasp.core.errors import SemgraspError
     from semgrasp.models.pretrained import set_records, zoo_entries, zoo_entry
-    from semgrasp.zoo_scoring import differences, jsonable, score_model
+    from semgrasp.pipelines.zoo_scoring import differences, jsonable, score_model
 
     key = record_key(args.data, args.split)
     names = None if args.models is None else [n for n in args.models.split(",") if n]
