@@ -103,6 +103,21 @@ class DetectionMetric:
         self.objects = np.zeros((num_images, max_objects, 5))
         self.seen = np.zeros(num_images, np.int64)
 
+    def reset(self) -> None:
+        self.detections[:] = 0.0
+        self.objects[:] = 0.0
+        self.seen[:] = 0
+
+    def merge(self, other: DetectionMetric) -> None:
+        """Take `other`'s images (each image is scored by one metric: another process's share
+        of the split, the same number of images and slots)."""
+        if other.detections.shape != self.detections.shape:
+            raise ValueError("cannot merge detection metrics of different sizes")
+        taken = other.seen > 0
+        self.detections[taken] = other.detections[taken]
+        self.objects[taken] = other.objects[taken]
+        self.seen[taken] = 1
+
     def update(
         self,
         image: int,

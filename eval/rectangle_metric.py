@@ -23,8 +23,10 @@ is the original Cornell scorer's ``area(pred ∩ gt) / area(pred)`` and must exc
 and are counted apart (``skipped``), never as correct or wrong; images without predictions are
 wrong.
 
-Usage follows pycocotools' COCOeval split: `update` per image accumulates, `compute` returns
-the results, `record` makes the JSON record.
+Usage follows pycocotools' COCOeval split and the metric protocol (`semgrasp.eval.metric`):
+`update` per image accumulates, `compute` returns the results, `summary` the JSON-ready
+totals, `record` makes the JSON record; `merge`, `state_dict` / `load_state_dict` combine
+metrics of other processes (totals add up; the per-image tables stay where they were made).
 """
 
 from __future__ import annotations
@@ -38,6 +40,9 @@ from semgrasp.core.errors import DataError
 from semgrasp.grasps.geometry import angle_diff, grasp_array, grasp_iou, grasp_overlap_over_a
 
 RULES = ("iou", "cornell")
+# the additive totals: images scored, correct, the sum of best IoUs, images with an opening
+# ratio and the sum of their |ratio − 1|, images skipped
+TOTALS = ("n", "correct", "best_iou_sum", "openings", "opening_error_sum", "skipped")
 BOUNDARY = 1e-9  # radians / IoU: closer than this to a threshold counts as on it
 
 
@@ -46,7 +51,8 @@ class RectangleMetric:
 
     Parameters: `angle_threshold_deg` (degrees, strict ``<``), `iou_threshold` (strict ``>``),
     `top_k` (predictions tried per image), `rule` (``"iou"`` or ``"cornell"``) and
-    `overlap_threshold` (strict ``>``, the Cornell rule's).
+    `overlap_threshold` (strict ``>``, the Cornell rule's). `context`: facts about how the
+    predictions were made, carried into `summary` as they are (e.g. ``legacy_gt_crop``).
     """
 
     def __init__(
@@ -57,6 +63,7 @@ class RectangleMetric:
         *,
         rule: str = "iou",
         overlap_threshold: float = 0.5,
+        context: dict[str, Any] | None = None,
     ) -> None:
         if rule not in RULES:
             raise DataError(None, "rule", f"must be one of {', '.join(RULES)}, got {rule!r}")
@@ -67,6 +74,7 @@ class RectangleMetric:
         self.top_k = int(top_k)
         self.rule = rule
         self.overlap_threshold = float(overlap_threshold)
+        self.context = dict(context or {})
         self.reset()
 
     def reset(self) -> None:
@@ -75,6 +83,8 @@ class RectangleMetric:
         self.best_iou: list[float] = []
         self.opening_ratio: list[float] = []  # top-1 opening / nearest ground truth's
         self.skipped: list[Any] = []
+        # totals (additive across processes: `state_dict`); the lists above are per image
+        self.totals = dict.fromkeys(TOTALS, 0.0)
 
     def update(
         self,
@@ -91,6 +101,7 @@ class RectangleMetric:
         image_id = len(self.image_ids) + len(self.skipped) if image_id is None else image_id
         if not len(gt):
             self.skipped.append(image_id)
+            self.totals["skipped"] += 1
             return None
         if scores is not None:
             scores = np.asarray(scores, dtype=np.float64).reshape(-1)
@@ -117,10 +128,16 @@ class RectangleMetric:
             best = float(np.where(angle_ok, iou, 0.0).max())
             nearest = int(np.argmin(np.hypot(*(gt[:, :2] - pred[0, :2]).T)))
             if gt[nearest, 3] > 0:
-                self.opening_ratio.append(float(pred[0, 3] / gt[nearest, 3]))
+                ratio = float(pred[0, 3] / gt[nearest, 3])
+                self.opening_ratio.append(ratio)
+                self.totals["openings"] += 1
+                self.totals["opening_error_sum"] += abs(ratio - 1)
         self.image_ids.append(image_id)
         self.correct.append(correct)
         self.best_iou.append(best)
+        self.totals["n"] += 1
+        self.totals["correct"] += correct
+        self.totals["best_iou_sum"] += best
         return correct
 
     def compute(self) -> dict[str, Any]:
@@ -133,21 +150,58 @@ class RectangleMetric:
         ``|pred − gt| / gt`` of the top-1 opening against the nearest ground truth's; NaN with no
         prediction), ``opening_ratio_median`` (median ``pred / gt``) and the settings used.
         """
-        n = len(self.correct)
-        hits = int(sum(self.correct))
         ratios = np.asarray(self.opening_ratio)
         return {
-            "accuracy": hits / n if n else float("nan"),
-            "n": n,
-            "correct": hits,
+            **self._totals(),
             "per_image": dict(zip(self.image_ids, self.correct, strict=True)),
             "best_iou": dict(zip(self.image_ids, self.best_iou, strict=True)),
-            "mean_best_iou": float(np.mean(self.best_iou)) if n else float("nan"),
             "skipped": list(self.skipped),
-            "opening_error_mean": float(np.mean(np.abs(ratios - 1))) if len(ratios) else math.nan,
             "opening_ratio_median": float(np.median(ratios)) if len(ratios) else math.nan,
             "settings": self.settings(),
         }
+
+    def _totals(self) -> dict[str, Any]:
+        t = self.totals
+        n = int(t["n"])
+        return {
+            "accuracy": t["correct"] / n if n else float("nan"),
+            "n": n,
+            "correct": int(t["correct"]),
+            "mean_best_iou": t["best_iou_sum"] / n if n else float("nan"),
+            "opening_error_mean": (
+                t["opening_error_sum"] / t["openings"] if t["openings"] else math.nan
+            ),
+        }
+
+    def summary(self) -> dict[str, Any]:
+        """The totals, JSON-ready (NaN → None): accuracy, n, correct, mean_best_iou,
+        opening_error_mean, skipped (a count), and the `context`."""
+        totals = {
+            k: None if isinstance(v, float) and math.isnan(v) else v
+            for k, v in self._totals().items()
+        }
+        return {**totals, "skipped": int(self.totals["skipped"]), **self.context}
+
+    def merge(self, other: RectangleMetric) -> None:
+        """Add `other`'s images (scored with the same settings) to this metric."""
+        if other.settings() != self.settings():
+            raise ValueError(
+                f"cannot merge metrics of settings {other.settings()} into {self.settings()}"
+            )
+        self.image_ids += other.image_ids
+        self.correct += other.correct
+        self.best_iou += other.best_iou
+        self.opening_ratio += other.opening_ratio
+        self.skipped += other.skipped
+        for key in TOTALS:
+            self.totals[key] += other.totals[key]
+
+    def state_dict(self) -> dict[str, np.ndarray]:
+        """The totals as arrays (additive across processes)."""
+        return {key: np.array([self.totals[key]], np.float64) for key in TOTALS}
+
+    def load_state_dict(self, state: dict[str, np.ndarray]) -> None:
+        self.totals = {key: float(np.asarray(state[key]).reshape(-1)[0]) for key in TOTALS}
 
     def settings(self) -> dict[str, Any]:
         return {

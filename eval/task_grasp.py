@@ -55,9 +55,12 @@ class TaskGraspMetric:
         from semgrasp.eval.rectangle_metric import RectangleMetric
 
         self._metric = RectangleMetric
+        self.reset()
+
+    def reset(self) -> None:
         self.metrics: dict[str, Any] = {}
         self.no_grasp: dict[str, int] = {}
-        self.times: dict[str, list[float]] = {}
+        self.times: dict[str, list[float]] = {}  # seconds per query (its median is no total)
 
     def update(self, method: str, result: Any, gt: np.ndarray, *, image_id: Any) -> bool:
         metric = self.metrics.setdefault(method, self._metric())
@@ -80,10 +83,45 @@ class TaskGraspMetric:
                 "n": result["n"],
                 "correct": result["correct"],
                 "no_grasp": self.no_grasp[method],
-                "median_ms": float(np.median(self.times[method]) * 1000.0),
+                "median_ms": (
+                    float(np.median(self.times[method]) * 1000.0) if self.times[method] else None
+                ),
                 "per_query": {str(k): v for k, v in result["per_image"].items()},
             }
         return out
+
+    def summary(self) -> dict[str, dict[str, Any]]:
+        """`compute()` without the per-query tables."""
+        return {
+            method: {k: v for k, v in result.items() if k != "per_query"}
+            for method, result in self.compute().items()
+        }
+
+    def merge(self, other: TaskGraspMetric) -> None:
+        """Add `other`'s queries (of other images) to this metric, method by method."""
+        for method, metric in other.metrics.items():
+            self.metrics.setdefault(method, self._metric()).merge(metric)
+            self.no_grasp[method] = self.no_grasp.get(method, 0) + other.no_grasp[method]
+            self.times.setdefault(method, []).extend(other.times[method])
+
+    def state_dict(self) -> dict[str, np.ndarray]:
+        """Per method (keys ``<method>/<total>``) the rectangle metric's totals and the
+        queries without a grasp: additive across processes that scored the same methods."""
+        state = {}
+        for method, metric in self.metrics.items():
+            state |= {f"{method}/{k}": v for k, v in metric.state_dict().items()}
+            state[f"{method}/no_grasp"] = np.array([self.no_grasp[method]], np.float64)
+        return state
+
+    def load_state_dict(self, state: dict[str, np.ndarray]) -> None:
+        for key, value in state.items():
+            method, _, total = key.rpartition("/")
+            metric = self.metrics.setdefault(method, self._metric())
+            self.times.setdefault(method, [])
+            if total == "no_grasp":
+                self.no_grasp[method] = int(np.asarray(value).reshape(-1)[0])
+            else:
+                metric.totals[total] = float(np.asarray(value).reshape(-1)[0])
 
     def record(self, **fields: Any) -> dict[str, Any]:
         from semgrasp.core.records import make_record

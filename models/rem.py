@@ -191,6 +191,8 @@ class REM(nn.Module):
             orientations=int(orientations),
             num_classes=int(num_classes),
         )
+        # the output kind (`semgrasp.grasps.codecs`): grasps on an anchor grid, with classes
+        self.grasp_output = "class_anchors" if num_classes else "anchors"
         self.input_channels = int(input_channels)
         self.backbone, channels = resnet_trunk(backbone, self.input_channels, int(stride))
         self.rem = RotationEnsembleModule(

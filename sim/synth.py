@@ -206,7 +206,7 @@ class SceneGenerator:
 def _scene_worker(args: tuple) -> tuple[SceneGenerator, dict[str, Any], Path]:
     """This process's generator and writers, made on first use: each worker process renders
     with its own SAPIEN scene (none is made before the workers fork)."""
-    from semgrasp.datasets.convert import worker_state
+    from semgrasp.core.parallel import worker_state
     from semgrasp.datasets.formats import writer_class
 
     state = worker_state()
@@ -221,7 +221,7 @@ def _scene_worker(args: tuple) -> tuple[SceneGenerator, dict[str, Any], Path]:
 
 
 def _write_scene(index: int) -> list[tuple[str, dict[str, Any]]]:
-    from semgrasp.datasets.convert import worker_state
+    from semgrasp.core.parallel import worker_state
 
     state = worker_state()
     generator, writers, out = _scene_worker(state["args"])
@@ -350,7 +350,7 @@ def _generate(
     record: Mapping[str, Any] | None,
     progress,
 ) -> SynthSummary:
-    from semgrasp.datasets.convert import parallel_map
+    from semgrasp.core.parallel import parallel_map
     from semgrasp.datasets.formats import writer_class
 
     start = time.perf_counter()

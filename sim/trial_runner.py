@@ -43,7 +43,7 @@ def shard_indices(trials: int, shard: tuple[int, int]) -> list[int]:
 def worker_robot(size: tuple[int, int], fovy: float, mount: np.ndarray, hand_eye: np.ndarray):
     """This process's `EyeInHandRobot` (its renderer is made on first use and kept: each
     worker process renders with its own SAPIEN scene, none made before the workers start)."""
-    from semgrasp.datasets.convert import worker_state
+    from semgrasp.core.parallel import worker_state
     from semgrasp.sim.clutter_scene import ClutterRenderer
     from semgrasp.sim.robot import EyeInHandRobot
 
@@ -64,8 +64,8 @@ def run_trials(
     progress: Callable[[int, int], None] | None = None,
 ) -> list[dict[str, Any]]:
     """``function(k)`` for every trial index, in order, in `workers` spawned processes
-    (`function` reads `state` through `semgrasp.datasets.convert.worker_state`)."""
-    from semgrasp.datasets.convert import parallel_map
+    (`function` reads `state` through `semgrasp.core.parallel.worker_state`)."""
+    from semgrasp.core.parallel import parallel_map
 
     results = []
     for done, result in enumerate(

@@ -220,8 +220,8 @@ def summarise(trials: list[dict[str, Any]]) -> dict[str, Any]:
 
 
 def _viewpoint_worker(index: int) -> dict[str, Any]:
+    from semgrasp.core.parallel import worker_state
     from semgrasp.datasets.catalogue import load_catalogue
-    from semgrasp.datasets.convert import worker_state
     from semgrasp.sim.robot import DEFAULT_MOUNT
     from semgrasp.sim.trial_runner import worker_robot
 

@@ -13,7 +13,8 @@ from semgrasp.datasets.grasp_dataset import (
     support_plane,
     view_matrix,
 )
-from semgrasp.training.grasp_task import GraspAccuracy, GraspTargets, decode_outputs
+from semgrasp.eval.rectangle_metric import RectangleMetric
+from semgrasp.training.grasp_task import GraspTargets, decode_outputs
 from tests.helpers.grasp_scenes import make_scene, table_depth
 
 
@@ -22,8 +23,9 @@ def test_ground_truth_maps_decode_back_to_correct_grasps_in_image_pixels():
     # a window smaller than the image and a different network size: the matrix must undo both
     dataset = GraspDataset(scenes, ViewSettings(size=48, inputs="rgbd", crop_size=70), train=False)
     batch = torch.utils.data.default_collate([dataset[i] for i in range(len(dataset))])
-    metric = GraspAccuracy()
-    metric.update(decode_outputs(batch["maps"], batch["matrix"]), GraspTargets(batch, "cpu"))
+    metric, targets = RectangleMetric(), GraspTargets(batch, "cpu")
+    for k, (grasps, scores) in enumerate(decode_outputs(batch["maps"], batch["matrix"])):
+        metric.update(grasps, scores, targets.ground_truth(k))
     assert metric.summary()["accuracy"] == 1.0
     assert batch["input"].shape == (6, 4, 48, 48)
 

@@ -17,8 +17,9 @@ from PIL import Image
 
 from semgrasp.cli import main
 from semgrasp.core.errors import DataError
+from semgrasp.core.parallel import WorkerDied
 from semgrasp.datasets.coco import COCOReader
-from semgrasp.datasets.convert import WorkerDied, convert
+from semgrasp.datasets.convert import convert
 from semgrasp.datasets.cornell import CornellReader
 from semgrasp.datasets.labelme import LabelMeReader
 from tests.helpers.labelme_folder import LabelMeFolder, tree

@@ -130,3 +130,18 @@ def test_max_detections_apply_per_image_and_class_as_in_cocoeval():
         evaluation.summarize()
     assert ours["map"] == pytest.approx(evaluation.stats[0])
     assert ours["map50"] == pytest.approx(evaluation.stats[1])
+
+
+def test_merge_takes_the_other_metrics_images_and_reset_forgets():
+    from semgrasp.eval.detection_metric import DetectionMetric
+
+    box, label = np.array([[10.0, 10.0, 20.0, 20.0]]), np.array([1])
+    first, second, whole = (DetectionMetric(2, ["_background_", "a"]) for _ in range(3))
+    first.update(0, box, np.array([0.9]), label, box, label)
+    second.update(1, box + 5, np.array([0.8]), label, box, label)
+    for image, shift, score in ((0, 0, 0.9), (1, 5, 0.8)):
+        whole.update(image, box + shift, np.array([score]), label, box, label)
+    first.merge(second)
+    assert first.summary() == whole.summary()
+    first.reset()
+    assert not first.seen.any() and not first.detections.any()

@@ -116,3 +116,45 @@ def test_compute_counts_and_skips():
     assert empty.record()["accuracy"] is None
     metric.reset()
     assert metric.compute()["n"] == 0
+
+
+def test_every_metric_follows_the_one_protocol():
+    from semgrasp.eval import SegmentationMetric
+    from semgrasp.eval.detection_metric import DetectionMetric
+    from semgrasp.eval.metric import Metric
+    from semgrasp.eval.task_grasp import TaskGraspMetric
+
+    for metric in (
+        RectangleMetric(),
+        SegmentationMetric(3),
+        DetectionMetric(2, ["_background_", "a"]),
+        TaskGraspMetric(),
+    ):
+        assert isinstance(metric, Metric), type(metric).__name__
+
+
+def test_totals_add_up_across_processes_and_merge_keeps_every_image():
+    """Two metrics that scored disjoint images: the sum of their states is the metric of all
+    the images (what the engine's all-reduce does), and merge keeps the per-image tables."""
+    pred_right, pred_wrong = GT[:1], np.array([[50.0, 50.0, 1.2, 20.0, 10.0]])
+    first, second, whole = RectangleMetric(), RectangleMetric(), RectangleMetric()
+    for metric, pairs in (
+        (first, [(pred_right, "a")]),
+        (second, [(pred_wrong, "b"), (pred_right, "c")]),
+    ):
+        for pred, name in pairs:
+            metric.update(pred, None, GT, image_id=name)
+            whole.update(pred, None, GT, image_id=name)
+    first.update(GT[:1], None, np.zeros((0, 5)), image_id="empty")
+    whole.update(GT[:1], None, np.zeros((0, 5)), image_id="empty")
+    summed = {k: first.state_dict()[k] + second.state_dict()[k] for k in first.state_dict()}
+    loaded = RectangleMetric()
+    loaded.load_state_dict(summed)
+    assert loaded.summary() == whole.summary()
+    assert whole.summary()["n"] == 3 and whole.summary()["correct"] == 2
+    assert whole.summary()["skipped"] == 1
+    first.merge(second)
+    assert first.compute()["per_image"] == whole.compute()["per_image"]
+    assert first.summary() == whole.summary()
+    first.reset()
+    assert first.summary()["n"] == 0 and first.summary()["accuracy"] is None

@@ -54,8 +54,15 @@ def atomic_path(path: str | os.PathLike[str], *, fsync: bool = False) -> Iterato
                 os.fsync(fd)
             finally:
                 os.close(fd)
+        # A new file goes into the ledger before the rename, so a kill between the two leaves a
+        # listed file that does not exist (harmless), never a file the ledger does not list
+        # (which --overwrite would then refuse as someone else's).
+        existed = target.exists()
+        if not existed:
+            note_written(target)
         os.replace(temporary, target)
-        note_written(target)
+        if existed:
+            note_written(target)
     except BaseException:
         with contextlib.suppress(FileNotFoundError):
             temporary.unlink()

@@ -48,6 +48,7 @@ from semgrasp.core.atomic import atomic_write_text, remove_stale_temporaries
 from semgrasp.core.errors import SemgraspError
 from semgrasp.core.locks import folder_lock
 from semgrasp.core.ownership import note_written
+from semgrasp.eval.metric import Metric
 from semgrasp.models.checkpoint import load_checkpoint, load_weights, save_checkpoint
 from semgrasp.training.distributed import (
     Distributed,
@@ -77,16 +78,6 @@ TRAIN_DEFAULTS: dict[str, Any] = {
 TENSORBOARD_INSTALL = "pip install 'semgrasp[tensorboard]'"
 # the shipped recipes, <task>-<name>.yaml (`semgrasp.core.config.task_config`)
 RECIPES = resources.files("semgrasp.training") / "recipes"
-
-
-class Metric(Protocol):
-    """What the engine needs of a metric (see `semgrasp.eval.SegmentationMetric`)."""
-
-    def state_dict(self) -> dict[str, np.ndarray]: ...  # additive over processes
-
-    def load_state_dict(self, state: dict[str, np.ndarray]) -> None: ...
-
-    def summary(self) -> dict[str, Any]: ...  # JSON-ready results
 
 
 class Task(Protocol):

@@ -236,39 +236,6 @@ class GraspTargets:
         return self.grasps[k, : int(self.counts[k])].numpy()
 
 
-class GraspAccuracy:
-    """The engine's validation metric: rectangle-metric accuracy (top-1) with additive state."""
-
-    def __init__(self, *, legacy_gt_crop: bool = False) -> None:
-        from semgrasp.eval.rectangle_metric import RectangleMetric
-
-        self.metric = RectangleMetric()
-        self.legacy_gt_crop = bool(legacy_gt_crop)
-        self.correct = 0
-        self.count = 0
-
-    def update(self, predictions: list[tuple[np.ndarray, np.ndarray]], targets: GraspTargets):
-        for k, (grasps, scores) in enumerate(predictions):
-            result = self.metric.update(grasps, scores, targets.ground_truth(k))
-            if result is not None:
-                self.correct += int(result)
-                self.count += 1
-
-    def state_dict(self) -> dict[str, np.ndarray]:
-        return {"correct": np.array([self.correct]), "count": np.array([self.count])}
-
-    def load_state_dict(self, state: Mapping[str, np.ndarray]) -> None:
-        self.correct, self.count = int(state["correct"][0]), int(state["count"][0])
-
-    def summary(self) -> dict[str, Any]:
-        return {
-            "accuracy": self.correct / self.count if self.count else float("nan"),
-            "correct": self.correct,
-            "n": self.count,
-            "legacy_gt_crop": self.legacy_gt_crop,  # True: crops centred on the labels
-        }
-
-
 class GraspTask:
     """The engine's `Task` for grasp-map networks."""
 
@@ -379,19 +346,24 @@ class GraspTask:
             width_loss = loss_fn(outputs[:, 3], targets.maps[:, 3])
         return quality_loss + angle_loss + width_loss
 
-    def new_metric(self) -> GraspAccuracy:
-        return GraspAccuracy(legacy_gt_crop=bool(self.config["data"]["legacy_gt_crop"]))
+    def new_metric(self):
+        """The rectangle metric (top-1); its summary says whether the crops were centred on
+        the labels (``legacy_gt_crop``)."""
+        from semgrasp.eval.rectangle_metric import RectangleMetric
 
-    def update_metric(self, metric: GraspAccuracy, outputs: torch.Tensor, targets: GraspTargets):
-        metric.update(
-            decode_outputs(
-                outputs,
-                targets.matrices,
-                anchor_grid=self.anchor_grid,
-                width_scale=float(self.config["data"]["width_scale"]),
-            ),
-            targets,
+        return RectangleMetric(
+            context={"legacy_gt_crop": bool(self.config["data"]["legacy_gt_crop"])}
         )
+
+    def update_metric(self, metric: Any, outputs: torch.Tensor, targets: GraspTargets) -> None:
+        predictions = decode_outputs(
+            outputs,
+            targets.matrices,
+            anchor_grid=self.anchor_grid,
+            width_scale=float(self.config["data"]["width_scale"]),
+        )
+        for k, (grasps, scores) in enumerate(predictions):
+            metric.update(grasps, scores, targets.ground_truth(k))
 
     def preview(
         self, model: nn.Module, batch: Any, device: torch.device

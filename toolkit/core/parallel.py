@@ -1,0 +1,128 @@
+"""One function over many items, in order, in worker processes: the pool every command with
+independent items uses (conversion, checks, statistics, synthetic scenes, simulated trials).
+
+`parallel_map(function, items, workers=, state=, spawn=)` yields ``function(item)`` in item
+order. The shared objects a function needs (a reader and writer, a renderer's settings) go in
+`state`, which every worker receives once; the function reads it with `worker_state()`. A
+worker that dies (killed, out of memory, a crash in C code) raises `WorkerDied` at once.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import os
+import sys
+from collections.abc import Callable, Iterator
+from typing import Any
+
+from semgrasp.core.errors import SemgraspError
+
+_STATE: dict[str, Any] = {}
+
+
+def _initialise(state: dict[str, Any], workers: int = 1) -> None:
+    _STATE.clear()
+    _STATE.update(state)
+    _share_cores(workers)
+
+
+def _share_cores(workers: int) -> None:
+    """Give each of `workers` processes its share of the cores for torch / OpenMP threads
+    (unless ``OMP_NUM_THREADS`` says otherwise): with every worker on all cores, their threads
+    oversubscribe the machine and spin against each other."""
+    if workers <= 1 or "OMP_NUM_THREADS" in os.environ:
+        return
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+    threads = max(1, (cores or 1) // workers)
+    os.environ["OMP_NUM_THREADS"] = str(threads)  # for torch imported from here on
+    if "torch" in sys.modules:
+        sys.modules["torch"].set_num_threads(threads)
+
+
+def _context(spawn: bool = False) -> multiprocessing.context.BaseContext:
+    # fork: workers inherit the prepared reader / writer without pickling; elsewhere spawn.
+    # `spawn` forces fresh processes, for work (SAPIEN rendering) that must not inherit a
+    # parent's threads or driver state.
+    method = "fork" if sys.platform.startswith("linux") and not spawn else "spawn"
+    return multiprocessing.get_context(method)
+
+
+def parallel_map(
+    function: Callable[[Any], Any],
+    items: list[Any],
+    *,
+    workers: int,
+    state: dict[str, Any],
+    spawn: bool = False,
+) -> Iterator[Any]:
+    """Yield ``function(item)`` for every item, in order, using `workers` processes.
+
+    With `spawn`, the workers are fresh processes (`function` and `state` must pickle).
+
+    `function` reads shared objects (reader, writer) from the module-level state, set to
+    `state` in every worker (and in this process when ``workers == 1``). The worker processes
+    start when this is called (before the caller starts threads such as a progress bar);
+    closing the returned generator stops them.
+    """
+    if workers <= 1 or len(items) <= 1:
+        _initialise(state)
+        return (function(item) for item in items)
+    return _PoolResults(function, items, workers, state, spawn)
+
+
+class WorkerDied(SemgraspError):
+    """A worker process ended without returning (killed, out of memory, a crash in C code)."""
+
+
+class _PoolResults:
+    """The in-order results of a worker pool; `close()` (or exhaustion) stops the workers.
+
+    A worker that dies makes the next result raise `WorkerDied` at once (a
+    `concurrent.futures` pool notices a lost process; `multiprocessing.Pool` would wait for
+    its result forever).
+    """
+
+    def __init__(
+        self,
+        function: Callable[[Any], Any],
+        items: list[Any],
+        workers: int,
+        state: dict,
+        spawn: bool = False,
+    ) -> None:
+        from concurrent.futures import ProcessPoolExecutor
+
+        self._pool = ProcessPoolExecutor(
+            workers, mp_context=_context(spawn), initializer=_initialise, initargs=(state, workers)
+        )
+        chunk = max(1, min(8, len(items) // (workers * 8)))
+        self._results = self._pool.map(function, items, chunksize=chunk)
+
+    def __iter__(self) -> Iterator[Any]:
+        return self
+
+    def __next__(self) -> Any:
+        from concurrent.futures.process import BrokenProcessPool
+
+        try:
+            return next(self._results)
+        except BrokenProcessPool:
+            self.close()
+            raise WorkerDied(
+                "a worker process died before finishing its items (killed, or out of memory)"
+            ) from None
+        except BaseException:
+            self.close()
+            raise
+
+    def close(self) -> None:
+        # Stop the workers now, not after their current items (``shutdown`` alone would wait).
+        for process in list((getattr(self._pool, "_processes", None) or {}).values()):
+            if process.is_alive():
+                process.terminate()
+        self._pool.shutdown(wait=True, cancel_futures=True)
+
+
+def worker_state() -> dict[str, Any]:
+    """The `state` mapping given to `parallel_map`, inside the function it runs."""
+    return _STATE
