@@ -53,7 +53,6 @@ MASK_MODES = ("none", "blank", "channel")
 NEUTRAL_GREY = 128
 DEFAULT_DEPTH_SCALE = 0.1  # metres per unit of the normalised depth channel
 MAX_GRASPS = 512  # ground-truth rectangles per item a batch can carry (NaN-padded)
-GRASP_MAP_NAMES = ("quality", "cos", "sin", "width")  # the order of the network's channels
 
 
 def check_inputs(inputs: str, mask_mode: str) -> int:
@@ -374,14 +373,16 @@ class ViewSettings:
 
 
 class GraspDataset:
-    """Items of a source for a grasp network: a dict of ``input`` (C×S×S float32), ``maps``
-    (4×S×S targets: quality, cos 2θ, sin 2θ, width), ``grasps`` (MAX_GRASPS×5, the item's
-    ground truth in *image* pixels, NaN-padded), ``count``, ``matrix`` (image → network,
-    3×3 float64) and ``index``. Training items are augmented from (seed, epoch, index).
+    """Items of a source for a grasp network: a dict of ``input`` (C×S×S float32), ``targets``
+    (the codec's: ``{"maps": 4×S×S quality, cos 2θ, sin 2θ, width}`` for grasp maps),
+    ``grasps`` (MAX_GRASPS×5, the item's ground truth in *image* pixels, NaN-padded),
+    ``count``, ``matrix`` (image → network, 3×3 float64) and ``index``. Training items are
+    augmented from (seed, epoch, index).
 
-    With an `anchor_grid` (`semgrasp.grasps.grasp_anchors.AnchorGrid`; ``mask_mode="none"`` only)
-    the targets are ``anchors`` instead of ``maps``: the `encode_grasps` arrays of the grasps
-    wholly inside the view, each with its instance's class id (`grasp_class_ids`)."""
+    The targets are the `codec`'s (`semgrasp.grasps.codecs`; default: grasp maps of the view's
+    `width_scale`), made from the grasps wholly inside the view, each with its instance's class
+    id (`grasp_class_ids`; 0 in a per-object item): ``maps`` for grasp maps, ``anchors`` (the
+    `encode_grasps` arrays) for an anchor detector, which takes whole images only."""
 
     def __init__(
         self,
@@ -390,16 +391,19 @@ class GraspDataset:
         *,
         train: bool,
         seed: int = 0,
-        anchor_grid: Any | None = None,
+        codec: Any | None = None,
     ) -> None:
+        from semgrasp.grasps.codecs import MapsCodec
+
         check_inputs(view.inputs, view.mask_mode)
-        if anchor_grid is not None and view.mask_mode != "none":
+        codec = MapsCodec(view.width_scale) if codec is None else codec
+        if codec.whole_images and view.mask_mode != "none":
             raise SemgraspError(
-                f"anchor-grid targets take every grasp of an image (mask_mode none), "
+                f"{codec.kind} targets take every grasp of an image (mask_mode none), "
                 f"not mask_mode {view.mask_mode!r}"
             )
         self.source, self.view, self.train, self.seed = source, view, train, seed
-        self.anchor_grid = anchor_grid
+        self.codec = codec
         self.epoch = 0
         self.entries: list[tuple[int, int | None]] = []
         if view.mask_mode == "none":
@@ -443,7 +447,7 @@ class GraspDataset:
         """The item of `index` from its `item_sample` parts (no file reading)."""
         import torch
 
-        from semgrasp.grasps.grasp_maps import grasp_maps
+        from semgrasp.grasps.geometry import inside_image, transform_grasps
 
         if len(grasps) > MAX_GRASPS:
             raise DataError(sample.source, "grasps", f"more than {MAX_GRASPS} grasps in one item")
@@ -459,36 +463,52 @@ class GraspDataset:
             mask=mask if self.view.mask_mode == "channel" else None,
             depth_scale=self.view.depth_scale,
         )
-        if self.anchor_grid is None:
-            maps = grasp_maps(
-                moved.grasps, (self.view.size, self.view.size), width_scale=self.view.width_scale
-            )
-            targets = {"maps": torch.from_numpy(np.stack([maps[n] for n in GRASP_MAP_NAMES]))}
-        else:
-            targets = {"anchors": self._anchor_targets(sample, grasps, matrix)}
+        size = self.view.size
+        view_grasps = transform_grasps(as_grasps(grasps), matrix)
+        inside = inside_image(view_grasps, (size, size), centre_only=False)
+        classes = grasp_class_ids(sample) if mask is None else np.zeros(len(grasps), np.int64)
+        targets = _tensors(self.codec.targets(view_grasps[inside], classes[inside], size))
         padded = np.full((MAX_GRASPS, 5), np.nan)
         padded[: len(grasps)] = grasps
         return {
             "input": torch.from_numpy(inputs),
-            **targets,
+            "targets": targets,
             "grasps": torch.from_numpy(padded),
             "count": len(grasps),
             "matrix": torch.from_numpy(matrix),
             "index": index,
         }
 
-    def _anchor_targets(self, sample: Sample, grasps: np.ndarray, matrix: np.ndarray):
-        """`encode_grasps` tensors of the item's grasps wholly inside the view."""
-        import torch
 
-        from semgrasp.grasps.geometry import inside_image, transform_grasps
-        from semgrasp.grasps.grasp_anchors import encode_grasps
+def _tensors(value: Any) -> Any:
+    """Numpy arrays (in nested dicts) as torch tensors."""
+    import torch
 
-        classes = grasp_class_ids(sample)
-        moved = transform_grasps(as_grasps(grasps), matrix)
-        inside = inside_image(moved, (self.view.size, self.view.size), centre_only=False)
-        encoded = encode_grasps(self.anchor_grid, moved[inside], classes[inside], self.view.size)
-        return {key: torch.from_numpy(value) for key, value in encoded.items()}
+    if isinstance(value, dict):
+        return {key: _tensors(item) for key, item in value.items()}
+    return torch.from_numpy(np.ascontiguousarray(value))
+
+
+def decode_outputs(
+    codec: Any,
+    outputs: Any,
+    matrices: Any,
+    *,
+    top_k: int = 1,
+    keep: Sequence[np.ndarray | None] | None = None,
+    target_class: int | None = None,
+) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Per item of a batch of raw network `outputs`, ``(grasps (K, 5) in image pixels,
+    scores)``: decoded by `codec` (`semgrasp.grasps.codecs`) in the view, then taken back to
+    the image by each item's image → view `matrices` (N×3×3)."""
+    import torch
+
+    matrices = np.asarray(matrices.cpu() if torch.is_tensor(matrices) else matrices, np.float64)
+    decoded = codec.decode(outputs, top_k=top_k, keep=keep, target_class=target_class)
+    return [
+        (grasps_to_image(grasps, matrix), scores)
+        for (grasps, scores), matrix in zip(decoded, matrices, strict=True)
+    ]
 
 
 def grasp_class_ids(sample: Sample) -> np.ndarray:

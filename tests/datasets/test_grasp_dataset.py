@@ -9,12 +9,14 @@ from semgrasp.datasets.grasp_dataset import (
     GraspDataset,
     ViewSettings,
     blank_outside,
+    decode_outputs,
     network_input,
     support_plane,
     view_matrix,
 )
 from semgrasp.eval.rectangle_metric import RectangleMetric
-from semgrasp.training.grasp_task import GraspTargets, decode_outputs
+from semgrasp.grasps.codecs import MapsCodec
+from semgrasp.training.grasp_task import GraspTargets
 from tests.helpers.grasp_scenes import make_scene, table_depth
 
 
@@ -24,7 +26,8 @@ def test_ground_truth_maps_decode_back_to_correct_grasps_in_image_pixels():
     dataset = GraspDataset(scenes, ViewSettings(size=48, inputs="rgbd", crop_size=70), train=False)
     batch = torch.utils.data.default_collate([dataset[i] for i in range(len(dataset))])
     metric, targets = RectangleMetric(), GraspTargets(batch, "cpu")
-    for k, (grasps, scores) in enumerate(decode_outputs(batch["maps"], batch["matrix"])):
+    decoded = decode_outputs(MapsCodec(), batch["targets"]["maps"], batch["matrix"])
+    for k, (grasps, scores) in enumerate(decoded):
         metric.update(grasps, scores, targets.ground_truth(k))
     assert metric.summary()["accuracy"] == 1.0
     assert batch["input"].shape == (6, 4, 48, 48)

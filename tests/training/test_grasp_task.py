@@ -40,7 +40,7 @@ def test_legacy_crop_is_recorded_in_metrics_and_checkpoint(tmp_path):
 
 class _Targets:
     def __init__(self, maps):
-        self.maps = maps
+        self.targets = {"maps": maps}
 
 
 def test_positive_weight_and_grasp_pixel_width_loss():
@@ -118,7 +118,7 @@ def test_rem_learns_generated_scenes(tmp_path):
     assert line["step"] == 160
     assert line["val"]["accuracy"] >= 0.8, line["val"]
     net = GraspNet.from_checkpoint(tmp_path / "run" / "checkpoints" / "last.pt")
-    assert net.anchor_grid == task.anchor_grid and net.classes == []
+    assert net.codec.grid == task.codec.grid and net.classes == []
 
 
 @pytest.mark.slow

@@ -31,6 +31,7 @@ import numpy as np
 from semgrasp.core.errors import DataError
 
 DEFAULT_WIDTH_SCALE = 150.0
+GRASP_MAP_NAMES = ("quality", "cos", "sin", "width")  # the order of the network's channels
 _MAP_NAMES = ("quality", "cos", "sin", "width")
 _EDGE = 1e-9  # pixel centres on the rectangle's edge count as inside despite rounding
 

@@ -272,7 +272,7 @@ def _rem(options: dict[str, Any], models: ModelCache) -> Method:
     from semgrasp.pipelines.task_grasp import TaskGraspPipeline
 
     net = models.grasp_net(options["grasp_net"])
-    if net.anchor_grid is None or not net.anchor_grid.num_classes:
+    if not net.classes:  # only a multi-task detector predicts object classes
         raise SemgraspError(
             f"method 'rem': {options['grasp_net']} is not a rem_multitask checkpoint"
         )

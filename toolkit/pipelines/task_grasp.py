@@ -28,6 +28,7 @@ import numpy as np
 
 from semgrasp.core.clock import device_clock
 from semgrasp.core.errors import SemgraspError
+from semgrasp.grasps.codecs import codec_of
 
 
 @dataclass
@@ -66,9 +67,9 @@ class GraspNet:
     """A trained grasp network with the view it was trained with.
 
     `view` is a `semgrasp.datasets.grasp_dataset.ViewSettings` (no augmentation at inference);
-    `top_k` grasps are decoded per call. `anchor_grid`: the model's
-    `semgrasp.grasps.grasp_anchors.AnchorGrid` for an anchor detector (REM), None for grasp maps;
-    `classes`: the class names of a multi-task detector (index = class id), else empty.
+    `top_k` grasps are decoded per call, by `codec` (`semgrasp.grasps.codecs`: the model's
+    output kind); `classes`: the class names of a multi-task detector (index = class id), else
+    empty.
     """
 
     def __init__(
@@ -86,22 +87,29 @@ class GraspNet:
         self.model = model.eval().to(self.device)
         self.view = view
         self.top_k = int(top_k)
-        self.anchor_grid = getattr(model, "anchor_grid", None)
+        self.codec = codec_of(model, view.width_scale)
         self.classes = list(classes)
 
-    def decode(self, outputs: Any, matrices: Any, top_k: int | None = None):
+    def decode(self, outputs: Any, matrices: Any, top_k: int | None = None, **options: Any):
         """Per item, (grasps (K, 5) image pixels, scores) of a forward pass's `outputs`
-        (`semgrasp.training.grasp_task.decode_outputs`; `matrices`: image → view, N×3×3)."""
-        from semgrasp.training.grasp_task import decode_outputs
+        (`semgrasp.datasets.grasp_dataset.decode_outputs`; `matrices`: image → view, N×3×3;
+        `options`: the codec's ``keep`` and ``target_class``)."""
+        from semgrasp.datasets.grasp_dataset import decode_outputs
 
         k = self.top_k if top_k is None else top_k
-        return decode_outputs(
-            outputs,
-            matrices,
-            top_k=k,
-            anchor_grid=self.anchor_grid,
-            width_scale=self.view.width_scale,
-        )
+        return decode_outputs(self.codec, outputs, matrices, top_k=k, **options)
+
+    def target_class(self, target: str | None) -> int | None:
+        """The class id of `target` for a network that predicts object classes (the multi-task
+        REM), else None; a target it does not know is an error."""
+        if not self.classes or target is None:
+            return None
+        if target not in self.classes[1:]:
+            raise SemgraspError(
+                f"target {target!r} is not a class of the grasp detector "
+                f"({', '.join(self.classes[1:])})"
+            )
+        return self.classes.index(target)
 
     @classmethod
     def from_checkpoint(cls, path: str | os.PathLike[str], device: Any = "cpu", **options: Any):
@@ -308,86 +316,31 @@ class TaskGraspPipeline:
         started: float,
         target: str | None = None,
     ) -> GraspResult:
+        """The network on the prepared view: its best grasps on the kept pixels
+        (`restrict_to_mask`) and, for a network that predicts object classes, of the target's
+        class."""
         import torch
-
-        from semgrasp.datasets.grasp_dataset import grasps_to_image
-        from semgrasp.grasps.grasp_maps import decode_grasps
 
         net = self.grasp_net
         with torch.inference_mode():
-            maps = net.model(torch.from_numpy(inputs)[None].to(net.device)).float()
+            outputs = net.model(torch.from_numpy(inputs)[None].to(net.device)).float()
         forwarded = device_clock(net.device)
         times["grasp_net"] = forwarded - started
-        if net.anchor_grid is not None:
-            return self._anchor_grasp(maps, matrix, view_keep, times, forwarded, target)
-        quality, cos, sin, width = maps[0].cpu().numpy()
-        if view_keep is not None and self.restrict_to_mask:
-            quality = np.where(view_keep, quality, 0.0).astype(np.float32)
-        grasps, scores = decode_grasps(
-            quality, cos, sin, width, width_scale=net.view.width_scale, top_k=net.top_k
-        )
-        grasps = grasps_to_image(grasps, matrix)
-        times["decoding"] = device_clock(net.device) - forwarded
-        decoded = {
-            "quality": quality,
-            "angle": np.arctan2(sin, cos) / 2,
-            "width": width * net.view.width_scale,
-            "matrix": matrix,
-        }
-        if not len(grasps):
-            return GraspResult(
-                None,
-                0.0,
-                None,
-                times,
-                reason="no grasp: the quality map has no peak above the threshold on the target",
-                maps=decoded,
-            )
-        return GraspResult(
-            grasps[0], float(scores[0]), None, times, grasps=grasps, qualities=scores, maps=decoded
-        )
-
-    def _anchor_grasp(
-        self,
-        outputs: Any,
-        matrix: np.ndarray,
-        view_keep: np.ndarray | None,
-        times: dict[str, float],
-        forwarded: float,
-        target: str | None,
-    ) -> GraspResult:
-        """An anchor detector's best grasps: on the kept pixels (`restrict_to_mask`) and, for
-        a multi-task detector given a `target`, of anchors whose object class is the target."""
-        from semgrasp.datasets.grasp_dataset import grasps_to_image
-        from semgrasp.grasps.grasp_anchors import decode_fields, grasps_from_fields
-
-        net = self.grasp_net
-        target_class = None
-        if net.anchor_grid.num_classes and target is not None:
-            if target not in net.classes[1:]:
-                raise SemgraspError(
-                    f"target {target!r} is not a class of the grasp detector "
-                    f"({', '.join(net.classes[1:])})"
-                )
-            target_class = net.classes.index(target)
-        (fields,) = decode_fields(net.anchor_grid, outputs[:, 0])
+        target_class = net.target_class(target)
         keep = view_keep if self.restrict_to_mask else None
-        grasps, scores = grasps_from_fields(
-            net.anchor_grid, fields, top_k=net.top_k, target_class=target_class, keep=keep
+        ((grasps, scores),) = net.decode(
+            outputs, matrix[None], keep=[keep], target_class=target_class
         )
-        grasps = grasps_to_image(grasps, matrix)
         times["decoding"] = device_clock(net.device) - forwarded
+        maps = {**net.codec.maps(outputs), "matrix": matrix}
+        if keep is not None and "quality" in maps:  # the quality the grasps were chosen from
+            maps["quality"] = np.where(keep, maps["quality"], 0.0).astype(np.float32)
         if not len(grasps):
-            why = f"no anchor of class {target!r}" if target_class is not None else "no anchor"
-            return GraspResult(None, 0.0, None, times, reason=f"no grasp: {why} on the target")
+            of = f" of class {target!r}" if target_class is not None else ""
+            reason = f"no grasp: the network found none{of} on the target"
+            return GraspResult(None, 0.0, None, times, reason=reason, maps=maps)
         return GraspResult(
-            grasps[0],
-            float(scores[0]),
-            None,
-            times,
-            grasps=grasps,
-            qualities=scores,
-            maps={"matrix": matrix},
+            grasps[0], float(scores[0]), None, times, grasps=grasps, qualities=scores, maps=maps
         )
 
 

@@ -86,7 +86,7 @@ class YoloGGPipeline:
     ) -> None:
         from semgrasp.core.errors import SemgraspError
 
-        if getattr(grasp_net, "anchor_grid", None) is not None:
+        if grasp_net.codec.kind != "maps":
             raise SemgraspError("YOLO–GG fuses grasp maps; an anchor grasp detector has none")
         self.detector = detector
         self.grasping = TaskGraspPipeline(None, grasp_net, "none", restrict_to_mask=False)

@@ -44,7 +44,6 @@ from typing import Any
 
 import numpy as np
 import torch
-import torch.nn.functional as F
 from torch import nn
 
 from semgrasp.core.errors import SemgraspError
@@ -156,39 +155,6 @@ def grasp_sources(data: Mapping[str, Any]) -> tuple[Sequence[Any], Sequence[Any]
     return source(data["root"], train_stems, **options), source(data["root"], val_stems, **options)
 
 
-def decode_outputs(
-    outputs: torch.Tensor,
-    matrices: torch.Tensor | np.ndarray,
-    *,
-    top_k: int = 1,
-    anchor_grid: Any | None = None,
-    width_scale: float | None = None,
-) -> list[tuple[np.ndarray, np.ndarray]]:
-    """Decode N×4×S×S network maps into, per item, ``(grasps (K, 5) in image pixels, scores)``
-    through `semgrasp.grasps.grasp_maps.decode_grasps` and each item's image → network `matrices`.
-    With an `anchor_grid`, `outputs` are an anchor detector's (N×2×A×channels×G×G, the final
-    head first), decoded by `semgrasp.grasps.grasp_anchors.decode_anchor_outputs`. `width_scale`:
-    the view's (`ViewSettings.width_scale`; default `DEFAULT_WIDTH_SCALE`)."""
-    from semgrasp.datasets.grasp_dataset import grasps_to_image
-    from semgrasp.grasps.grasp_maps import DEFAULT_WIDTH_SCALE, decode_grasps
-
-    matrices = np.asarray(matrices.cpu() if torch.is_tensor(matrices) else matrices, np.float64)
-    if anchor_grid is not None:
-        from semgrasp.grasps.grasp_anchors import decode_anchor_outputs
-
-        decoded = decode_anchor_outputs(anchor_grid, outputs[:, 0], top_k=top_k)
-    else:
-        maps = outputs.detach().float().cpu().numpy()
-        decoded = [
-            decode_grasps(*item, width_scale=width_scale or DEFAULT_WIDTH_SCALE, top_k=top_k)
-            for item in maps
-        ]
-    return [
-        (grasps_to_image(grasps, matrix), scores)
-        for (grasps, scores), matrix in zip(decoded, matrices, strict=True)
-    ]
-
-
 def training_view_grasps(source: Sequence[Any], data: Mapping[str, Any]) -> np.ndarray:
     """(N, 5) every grasp of `source` in the pixels of its unaugmented network view."""
     from semgrasp.grasps.geometry import transform_grasps
@@ -215,15 +181,16 @@ def view_pictures(inputs: torch.Tensor, names: str) -> list[np.ndarray]:
 
 
 class GraspTargets:
-    """A batch's targets: maps (N×4×S×S) or anchor targets (a dict of batched
-    `encode_grasps` arrays), ground truth (N×MAX×5, NaN-padded), matrices."""
+    """A batch's targets: the codec's (``targets``, on the device), ground truth (N×MAX×5,
+    NaN-padded, image pixels), matrices (image → view)."""
 
     def __init__(self, batch: Mapping[str, Any], device: torch.device) -> None:
-        self.maps = batch["maps"].to(device, non_blocking=True) if "maps" in batch else None
-        self.anchors = {
-            key: value.to(device, non_blocking=True)
-            for key, value in batch.get("anchors", {}).items()
-        }
+        def moved(value: Any) -> Any:
+            if isinstance(value, Mapping):
+                return {key: moved(item) for key, item in value.items()}
+            return value.to(device, non_blocking=True)
+
+        self.targets = moved(batch["targets"])
         self.grasps = batch["grasps"]
         self.counts = batch["count"]
         self.matrices = batch["matrix"]
@@ -276,6 +243,17 @@ class GraspTask:
         if config.get("width_loss_pixels", "all") not in ("all", "grasp"):
             raise SemgraspError("width_loss_pixels: all or grasp")
         self.loss_name = loss
+        from semgrasp.grasps.codecs import AnchorCodec, MapsCodec
+
+        if self.anchor_grid is not None:
+            self.codec = AnchorCodec(self.anchor_grid, intermediate_weight=INTERMEDIATE_WEIGHT)
+        else:
+            self.codec = MapsCodec(
+                float(config["data"]["width_scale"]),
+                loss=loss,
+                quality_positive_weight=float(config["quality_positive_weight"]),
+                width_loss_pixels=str(config.get("width_loss_pixels", "all")),
+            )
 
     def _resolve_anchors(self, defaults: Mapping[str, Any]) -> None:
         """Anchor sizes ("auto": from the training grasps) and, for the multi-task variant,
@@ -313,7 +291,7 @@ class GraspTask:
             view,
             train=train,
             seed=int(self.config["train"]["seed"]),
-            anchor_grid=self.anchor_grid,
+            codec=self.codec,
         )
 
     def train_dataset(self):
@@ -327,24 +305,7 @@ class GraspTask:
         return model(inputs), GraspTargets(batch, device)
 
     def loss(self, outputs: torch.Tensor, targets: GraspTargets) -> torch.Tensor:
-        if self.anchor_grid is not None:
-            from semgrasp.grasps.grasp_anchors import anchor_loss
-
-            final = anchor_loss(self.anchor_grid, outputs[:, 0], targets.anchors)
-            middle = anchor_loss(self.anchor_grid, outputs[:, 1], targets.anchors)
-            return final + INTERMEDIATE_WEIGHT * middle
-        loss_fn = F.smooth_l1_loss if self.loss_name == "smooth_l1" else F.mse_loss
-        outputs = outputs.float()
-        quality = targets.maps[:, 0]
-        weight = 1.0 + (float(self.config["quality_positive_weight"]) - 1.0) * quality
-        quality_loss = (loss_fn(outputs[:, 0], quality, reduction="none") * weight).mean()
-        angle_loss = sum(loss_fn(outputs[:, k], targets.maps[:, k]) for k in (1, 2))
-        if self.config["width_loss_pixels"] == "grasp":
-            width = loss_fn(outputs[:, 3], targets.maps[:, 3], reduction="none")
-            width_loss = (width * quality).sum() / quality.sum().clamp(min=1.0)
-        else:
-            width_loss = loss_fn(outputs[:, 3], targets.maps[:, 3])
-        return quality_loss + angle_loss + width_loss
+        return self.codec.loss(outputs, targets.targets)
 
     def new_metric(self):
         """The rectangle metric (top-1); its summary says whether the crops were centred on
@@ -356,12 +317,9 @@ class GraspTask:
         )
 
     def update_metric(self, metric: Any, outputs: torch.Tensor, targets: GraspTargets) -> None:
-        predictions = decode_outputs(
-            outputs,
-            targets.matrices,
-            anchor_grid=self.anchor_grid,
-            width_scale=float(self.config["data"]["width_scale"]),
-        )
+        from semgrasp.datasets.grasp_dataset import decode_outputs
+
+        predictions = decode_outputs(self.codec, outputs, targets.matrices)
         for k, (grasps, scores) in enumerate(predictions):
             metric.update(grasps, scores, targets.ground_truth(k))
 
@@ -373,24 +331,21 @@ class GraspTask:
         map (grasp-map networks; anchor detectors have none)."""
         import cv2
 
+        from semgrasp.datasets.grasp_dataset import decode_outputs
         from semgrasp.datasets.visualise import draw_grasps
         from semgrasp.grasps.geometry import transform_grasps
 
         outputs, targets = self.forward(model, batch, device)
         identity = np.repeat(np.eye(3)[None], len(targets), axis=0)  # grasps in view pixels
-        predicted = decode_outputs(
-            outputs,
-            identity,
-            anchor_grid=self.anchor_grid,
-            width_scale=float(self.config["data"]["width_scale"]),
-        )
+        predicted = decode_outputs(self.codec, outputs, identity)
         views = view_pictures(batch["input"], str(self.config["data"]["inputs"]))
         pictures = []
         for k, view in enumerate(views):
             truth = transform_grasps(targets.ground_truth(k), targets.matrices[k].numpy())
             panels = [draw_grasps(view, truth), draw_grasps(view, predicted[k][0])]
-            if self.anchor_grid is None:
-                quality = np.clip(outputs[k, 0].detach().float().cpu().numpy(), 0.0, 1.0)
+            maps = self.codec.maps(outputs[k : k + 1])
+            if maps:
+                quality = np.clip(maps["quality"], 0.0, 1.0)
                 heat = cv2.applyColorMap(np.round(quality * 255).astype(np.uint8), cv2.COLORMAP_JET)
                 panels.append(cv2.cvtColor(heat, cv2.COLOR_BGR2RGB))
             pictures.append((str(k), np.concatenate(panels, axis=1)))
