@@ -37,7 +37,7 @@ from typing import Any
 from semgrasp.core.atomic import atomic_write_json, remove_stale_temporaries
 from semgrasp.core.errors import DataError, SemgraspError, printable
 from semgrasp.core.ownership import occupied, output_folder
-from semgrasp.core.parallel import WorkerDied, parallel_map, worker_state
+from semgrasp.core.parallel import WorkerDied, parallel_map, resolve_workers, worker_state
 from semgrasp.datasets.formats import (
     CONTENTS,
     Reader,
@@ -217,7 +217,7 @@ def convert(
     from_format: str,
     to_format: str,
     labels: str | os.PathLike[str] | None = None,
-    workers: int = 1,
+    workers: int | str = 1,
     strict: bool = False,
     overwrite: bool = False,
     resume: bool = False,
@@ -267,7 +267,6 @@ def convert(
         total=len(items),
         lost=lost_information(from_format, to_format),
         class_names=list(class_names),
-        workers=max(1, workers),
     )
     stem_of: dict[str, str] = {}  # the items that will be converted, and their stems
     first_item: dict[str, str] = {}
@@ -310,7 +309,8 @@ def convert(
             else:
                 todo.append(item)
         state = {"reader": reader, "writer": writer, "journal": journal}
-        results = parallel_map(_convert_one, todo, workers=workers, state=state)
+        summary.workers = resolve_workers(workers, len(todo))
+        results = parallel_map(_convert_one, todo, workers=summary.workers, state=state)
         finished: set[str] = set()
         try:
             if progress:

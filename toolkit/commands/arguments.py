@@ -53,6 +53,21 @@ def add_device_argument(parser: argparse.ArgumentParser) -> None:
     )
 
 
+def worker_count(text: str) -> int | str:
+    """``--workers``: a whole number ≥ 1, or ``auto`` (`semgrasp.core.parallel.resolve_workers`)."""
+    if text == "auto":
+        return text
+    try:
+        value = int(text)
+    except ValueError:
+        value = 0
+    if value < 1:
+        raise argparse.ArgumentTypeError(
+            f"expected a number of processes ≥ 1 or auto, got {text!r}"
+        )
+    return value
+
+
 def print_epoch(line: Mapping[str, Any]) -> None:
     """A training epoch's metrics line on stderr (the engine's ``on_epoch``)."""
     parts = [f"epoch {line['epoch']}/{line['epochs']}", f"loss {line['train_loss']:.4f}"]

@@ -6,6 +6,7 @@ import argparse
 from pathlib import Path
 from typing import Any
 
+from semgrasp.commands.arguments import worker_count
 from semgrasp.core.errors import SemgraspError
 
 # Dedicated flags → (side, option name): passed to the reader ("read") or writer ("write")
@@ -43,7 +44,14 @@ def add_dataset_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="KEY=VALUE",
         help="a format-specific reader option (repeatable)",
     )
-    parser.add_argument("--workers", type=int, default=1, metavar="N", help="worker processes")
+    parser.add_argument(
+        "--workers",
+        type=worker_count,
+        default="auto",
+        metavar="N",
+        help="worker processes, or auto (default: the usable cores, one per 8 items and per "
+        "768 MiB of free memory at most)",
+    )
 
 
 def configure(parser: argparse.ArgumentParser) -> None:

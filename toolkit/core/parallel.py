@@ -51,7 +51,7 @@ def parallel_map(
     function: Callable[[Any], Any],
     items: list[Any],
     *,
-    workers: int,
+    workers: int | str,
     state: dict[str, Any],
     spawn: bool = False,
 ) -> Iterator[Any]:
@@ -62,8 +62,9 @@ def parallel_map(
     `function` reads shared objects (reader, writer) from the module-level state, set to
     `state` in every worker (and in this process when ``workers == 1``). The worker processes
     start when this is called (before the caller starts threads such as a progress bar);
-    closing the returned generator stops them.
+    closing the returned generator stops them. `workers` ``"auto"``: `resolve_workers`.
     """
+    workers = resolve_workers(workers, len(items), spawn=spawn)
     if workers <= 1 or len(items) <= 1:
         _initialise(state)
         return (function(item) for item in items)
@@ -126,3 +127,50 @@ class _PoolResults:
 def worker_state() -> dict[str, Any]:
     """The `state` mapping given to `parallel_map`, inside the function it runs."""
     return _STATE
+
+
+AUTO = "auto"
+MIN_ITEMS_PER_WORKER = 8  # fewer items per worker: starting one costs more than it gives
+WORKER_MEMORY = 768 * 2**20  # bytes one conversion worker may hold (a large image, maps, codecs)
+
+
+def usable_cores() -> int:
+    """The cores this process may run on (its CPU affinity, not the machine's count)."""
+    if hasattr(os, "sched_getaffinity"):
+        return max(1, len(os.sched_getaffinity(0)))
+    return max(1, os.cpu_count() or 1)
+
+
+def available_memory() -> int | None:
+    """Bytes of memory available to new processes (``MemAvailable``), None where unknown."""
+    try:
+        with open("/proc/meminfo", encoding="ascii") as handle:
+            for line in handle:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        return None
+    return None
+
+
+def fork_is_safe() -> bool:
+    """Whether forking this process is safe: no other Python thread, and torch not imported
+    (its OpenMP pool, once started, leaves a forked child deadlocked). A command line process
+    forks its workers before any of that; a process that trained a model first does not."""
+    import threading
+
+    return threading.active_count() == 1 and "torch" not in sys.modules
+
+
+def resolve_workers(workers: int | str, items: int, *, spawn: bool = False) -> int:
+    """The worker count for `items` items: `workers` as given, or for ``"auto"`` the usable
+    cores, capped so each worker gets at least `MIN_ITEMS_PER_WORKER` items and
+    `WORKER_MEMORY` bytes of the available memory; at least 1. ``auto`` stays in this process
+    (1) where forked workers are not safe (`fork_is_safe`; `spawn` workers always are)."""
+    if workers != AUTO:
+        return max(1, int(workers))
+    if not spawn and _context(False).get_start_method() == "fork" and not fork_is_safe():
+        return 1
+    memory = available_memory()
+    by_memory = memory // WORKER_MEMORY if memory is not None else usable_cores()
+    return max(1, min(usable_cores(), items // MIN_ITEMS_PER_WORKER, by_memory))
