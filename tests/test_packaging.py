@@ -15,6 +15,10 @@ PARTS = {
     "semgrasp.eval": "eval",
     "semgrasp.sim": "sim",
     "semgrasp.commands": "toolkit/commands",
+    "semgrasp.core": "toolkit/core",
+    "semgrasp.grasps": "toolkit/grasps",
+    "semgrasp.training": "toolkit/training",
+    "semgrasp.pipelines": "toolkit/pipelines",
 }
 
 
@@ -80,6 +84,6 @@ def test_regular_install_has_every_part(tmp_path):
         assert Path(where).is_relative_to(target), line
     # Data files travel with the code: the object catalogue and the training recipes.
     assert (target / "semgrasp" / "datasets" / "catalogue.yaml").is_file()
-    assert sorted(p.name for p in (target / "semgrasp" / "recipes").glob("*.yaml"))
+    assert sorted(p.name for p in (target / "semgrasp" / "training" / "recipes").glob("*.yaml"))
     entry_points = next(target.glob("semgrasp-*.dist-info")) / "entry_points.txt"
     assert "semgrasp = semgrasp.cli:main" in entry_points.read_text()
