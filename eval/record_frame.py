@@ -81,24 +81,27 @@ def load_records(paths: Sequence[str | Path] | str | Path):  # -> pandas.DataFra
     return frame
 
 
+def csv_value(value: Any) -> Any:
+    """A value as a CSV cell of the reports: missing (None, NaN) empty, a float to 6
+    significant digits, builder options and other containers as JSON text."""
+    import json
+    import math
+
+    if value is None or (isinstance(value, float) and math.isnan(value)):
+        return ""
+    if isinstance(value, float):
+        return f"{value:.6g}"
+    if isinstance(value, (dict, list)):
+        return json.dumps(value, sort_keys=True, ensure_ascii=False)
+    return value
+
+
 def frame_csv(frame: Any) -> str:
     """CSV text of a result frame: one line per row, every column; an interval ``ci`` as
     ``ci_low`` / ``ci_high``, builder options as JSON, missing values empty, floats to 6
     significant digits, text a spreadsheet would run as a formula quoted
     (`semgrasp.core.csv_safe`)."""
-    import json
-    import math
-
     from semgrasp.core.csv_safe import csv_text
-
-    def cell(value: Any) -> Any:
-        if value is None or (isinstance(value, float) and math.isnan(value)):
-            return ""
-        if isinstance(value, float):
-            return f"{value:.6g}"
-        if isinstance(value, (dict, list)):
-            return json.dumps(value, sort_keys=True, ensure_ascii=False)
-        return value
 
     header: list[str] = []
     for column in frame.columns:
@@ -109,8 +112,8 @@ def frame_csv(frame: Any) -> str:
         for column, value in row.items():
             if column == "ci":
                 pair = value if isinstance(value, (list, tuple)) else (None, None)
-                line.update(ci_low=cell(pair[0]), ci_high=cell(pair[1]))
+                line.update(ci_low=csv_value(pair[0]), ci_high=csv_value(pair[1]))
             else:
-                line[column] = cell(value)
+                line[column] = csv_value(value)
         lines.append(line)
     return csv_text(header, lines)

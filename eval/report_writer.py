@@ -27,6 +27,7 @@ from typing import Any
 from semgrasp.core.atomic import atomic_write_bytes, atomic_write_json, atomic_write_text
 from semgrasp.core.csv_safe import csv_text
 from semgrasp.eval.leaderboard import REFERENCE_COLUMNS, Column, Leaderboard, Table, is_missing
+from semgrasp.eval.record_frame import csv_value
 from semgrasp.eval.report_plots import Plot
 
 DASH = "—"
@@ -57,23 +58,15 @@ def format_cell(column: Column, row: dict[str, Any]) -> str:
     return str(value)
 
 
-def _csv_value(value: Any) -> Any:
-    if is_missing(value):
-        return ""
-    if isinstance(value, float):
-        return f"{value:.6g}"
-    return value
-
-
 def _csv_cells(column: Column, row: dict[str, Any]) -> dict[str, Any]:
     value = row.get(column.key)
     if column.kind == "ci":
         pair = value if isinstance(value, (list, tuple)) else (None, None)
-        return {f"{column.key}_low": _csv_value(pair[0]), f"{column.key}_high": _csv_value(pair[1])}
-    cells = {column.key: _csv_value(value)}
+        return {f"{column.key}_low": csv_value(pair[0]), f"{column.key}_high": csv_value(pair[1])}
+    cells = {column.key: csv_value(value)}
     if column.kind == "pct_pm":
         for suffix in ("_std", "_folds"):
-            cells[column.key + suffix] = _csv_value(row.get(column.key + suffix))
+            cells[column.key + suffix] = csv_value(row.get(column.key + suffix))
     return cells
 
 

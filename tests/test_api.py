@@ -20,7 +20,10 @@ def test_the_api_page_lists_imports():
 
 @pytest.mark.parametrize("statement", IMPORTS)
 def test_every_listed_import_works(statement):
-    exec(statement, {})
+    module, names = re.fullmatch(r"from ([\w.]+) import ([\w, ]+)", statement).groups()
+    imported = importlib.import_module(module)
+    for name in names.split(","):
+        assert hasattr(imported, name.strip()), f"{module} has no {name.strip()}"
 
 
 @pytest.mark.parametrize(("old", "new"), sorted(semgrasp.MOVED.items()))
