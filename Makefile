@@ -29,7 +29,7 @@ $(SETUP_STAMP): pyproject.toml Makefile scripts/install-vulkan.sh scripts/one-op
 	$(PY) -m pip install -q "setuptools>=68" wheel
 	$(PY) -m pip install -q $(TORCH_SPEC)
 	$(PY) -m pip install -q --no-deps $(SAPIEN_SPEC)
-	$(PY) -m pip install -q -e '.[dev,sim,export,tensorboard]'
+	$(PY) -m pip install -q -e '.[dev,sim,export,tensorboard,cluster]'
 	bash scripts/one-opencv.sh $(PY)
 ifeq ($(VULKAN),1)
 	bash scripts/install-vulkan.sh $(VULKAN_DIR)

@@ -2,9 +2,10 @@
 
 Format-agnostic: it knows only the `Reader` / `Writer` contract of `semgrasp.datasets.formats`.
 
-* Parallel: ``workers`` processes each read one item, write its files and then its *part*
-  (what the aggregate files need) into the journal; at the end the main process lets the
-  writer write its aggregate files from all parts.
+* Parallel: ``workers`` processes (of this machine, or Ray actors with ``backend``) each read
+  one item, write its files and then its *part* (what the aggregate files need) into the
+  journal; at the end the main process lets the writer write its aggregate files from all
+  parts.
 * Atomic: every file is written through `semgrasp.core.atomic`; a sample counts as converted only
   once its part is in the journal (``DEST/.semgrasp-convert/parts/``), which happens after all
   its files are in place.
@@ -37,7 +38,14 @@ from typing import Any
 from semgrasp.core.atomic import atomic_write_json, remove_stale_temporaries
 from semgrasp.core.errors import DataError, SemgraspError, printable
 from semgrasp.core.ownership import occupied, output_folder
-from semgrasp.core.parallel import WorkerDied, parallel_map, resolve_workers, worker_state
+from semgrasp.core.parallel import (
+    LOCAL,
+    Backend,
+    WorkerDied,
+    parallel_map,
+    resolve_workers,
+    worker_state,
+)
 from semgrasp.datasets.formats import (
     CONTENTS,
     Reader,
@@ -218,6 +226,7 @@ def convert(
     to_format: str,
     labels: str | os.PathLike[str] | None = None,
     workers: int | str = 1,
+    backend: Backend = LOCAL,
     strict: bool = False,
     overwrite: bool = False,
     resume: bool = False,
@@ -309,8 +318,10 @@ def convert(
             else:
                 todo.append(item)
         state = {"reader": reader, "writer": writer, "journal": journal}
-        summary.workers = resolve_workers(workers, len(todo))
-        results = parallel_map(_convert_one, todo, workers=summary.workers, state=state)
+        summary.workers = resolve_workers(workers, len(todo), backend=backend)
+        results = parallel_map(
+            _convert_one, todo, workers=summary.workers, state=state, backend=backend
+        )
         finished: set[str] = set()
         try:
             if progress:

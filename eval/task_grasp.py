@@ -16,7 +16,10 @@ from typing import Any
 
 import numpy as np
 
+from semgrasp.core.parallel import LOCAL, Backend, parallel_map, worker_state
 from semgrasp.datasets.sample import Sample, as_grasps
+
+Method = Callable[[np.ndarray, np.ndarray, str, "GroundTruth"], Any]
 
 
 @dataclass(frozen=True)
@@ -131,21 +134,47 @@ class TaskGraspMetric:
 
 def evaluate_task_grasp(
     source: Sequence[Sample],
-    methods: Mapping[str, Callable[[np.ndarray, np.ndarray, str, GroundTruth], Any]],
+    methods: Mapping[str, Method] | Callable[[], Mapping[str, Method]],
+    *,
+    workers: int | str = 1,
+    backend: Backend = LOCAL,
 ) -> TaskGraspMetric:
     """Score every method on every (image, target) query of `source`.
 
     A method is called as ``method(rgb, depth, target, truth)`` (`semgrasp.pipelines.methods`;
     `truth` a `GroundTruth` that only the ground-truth rows read) and returns a `GraspResult`.
+    `methods` maps row names to methods, or is a function of no arguments that builds that
+    mapping: what `workers` > 1 processes (spawned, or Ray actors of `backend`) need, each
+    building its own models once (it and `source` must pickle). The images are scored in
+    order and the metric is the same for any worker count.
     """
     metric = TaskGraspMetric()
-    for index in range(len(source)):
-        sample = source[index]
-        sample.load_image()
-        background = None if sample.semantic is None else sample.semantic == 0
-        for target, grasps, mask, box in task_queries(sample):
-            truth = GroundTruth(mask=mask, box=box, background=background)
-            for name, method in methods.items():
-                result = method(sample.image, sample.depth, target, truth)
-                metric.update(name, result, grasps, image_id=f"{sample.stem}:{target}")
+    state = {"source": source, "methods": methods}
+    for updates in parallel_map(
+        _score_image,
+        list(range(len(source))),
+        workers=workers,
+        state=state,
+        spawn=True,
+        backend=backend,
+    ):
+        for name, result, grasps, image_id in updates:
+            metric.update(name, result, grasps, image_id=image_id)
     return metric
+
+
+def _score_image(index: int) -> list[tuple[str, Any, np.ndarray, str]]:
+    """``(method, result, ground-truth grasps, query id)`` of every query of image `index`."""
+    state = worker_state()
+    if callable(state["methods"]):
+        state["methods"] = state["methods"]()  # this worker's models, built once
+    sample = state["source"][index]
+    sample.load_image()
+    background = None if sample.semantic is None else sample.semantic == 0
+    updates = []
+    for target, grasps, mask, box in task_queries(sample):
+        truth = GroundTruth(mask=mask, box=box, background=background)
+        for name, method in state["methods"].items():
+            result = method(sample.image, sample.depth, target, truth)
+            updates.append((name, result, grasps, f"{sample.stem}:{target}"))
+    return updates

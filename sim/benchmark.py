@@ -18,6 +18,7 @@ from pathlib import Path
 from typing import Any
 
 from semgrasp.core.errors import DataError, SemgraspError
+from semgrasp.core.parallel import LOCAL, Backend
 from semgrasp.sim.synth import Preset, SynthSummary
 
 BENCHMARKS_DIR = Path(__file__).with_name("benchmarks")
@@ -128,7 +129,8 @@ def make_benchmark(
     *,
     splits: Sequence[str] | None = None,
     limit: int | None = None,
-    workers: int = 1,
+    workers: int | str = 1,
+    backend: Backend = LOCAL,
     overwrite: bool = False,
     progress=None,
 ) -> SynthSummary:
@@ -158,6 +160,7 @@ def make_benchmark(
         scenes=sorted(scenes),
         seed=benchmark.seed,
         workers=workers,
+        backend=backend,
         overwrite=overwrite,
         image_sets=subset.image_sets,
         record={"benchmark": benchmark.to_json(), "splits": chosen, "limit": limit},

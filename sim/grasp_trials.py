@@ -47,6 +47,7 @@ from typing import Any
 
 import numpy as np
 
+from semgrasp.core.parallel import LOCAL, Backend
 from semgrasp.pipelines.methods import METHODS, Method, build_method, zoo_options
 from semgrasp.sim.clutter_scene import TABLE_HALF_SIZE
 from semgrasp.sim.grasp_methods import observation_truth
@@ -358,6 +359,7 @@ def run_grasp_trials(
     trials: int = 100,
     seed: int = 0,
     workers: int = 1,
+    backend: Backend = LOCAL,
     shard: tuple[int, int] = (0, 1),
     method_options: dict[str, Any] | None = None,
     calibration_views: int = 15,
@@ -395,7 +397,9 @@ def run_grasp_trials(
         "figure_trials": set(indices[:figure_trials]),
     }
     start = time.perf_counter()
-    results = run_trials(_grasp_worker, indices, workers=workers, state=state, progress=progress)
+    results = run_trials(
+        _grasp_worker, indices, workers=workers, state=state, progress=progress, backend=backend
+    )
     wall = time.perf_counter() - start
     images = [r.pop("figure") for r in results if "figure" in r]
     head = {

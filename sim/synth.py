@@ -35,6 +35,7 @@ import numpy as np
 from semgrasp.core.atomic import atomic_write_json, atomic_write_text
 from semgrasp.core.image_io import write_depth
 from semgrasp.core.ownership import output_folder
+from semgrasp.core.parallel import LOCAL, Backend, resolve_workers
 from semgrasp.datasets.catalogue import Catalogue, load_catalogue
 from semgrasp.datasets.sample import BACKGROUND, Instance, Sample, empty_grasps
 from semgrasp.datasets.visualise import sample_figure, save_figure
@@ -288,7 +289,8 @@ def generate(
     scenes: int | Sequence[int] = 10,
     seed: int = 0,
     size: tuple[int, int] | None = None,
-    workers: int = 1,
+    workers: int | str = 1,
+    backend: Backend = LOCAL,
     val_fraction: float = 0.2,
     catalogue: str | Path | None = None,
     overwrite: bool = False,
@@ -310,7 +312,8 @@ def generate(
     the trials (`grasp_trials`; successes are `grasps`, failures `negative_grasps`).
 
     The views of the first `preview` scenes are also drawn to ``OUT/preview/<stem>.png``
-    (image | class map | grasps).
+    (image | class map | grasps). The scenes are rendered by `workers` spawned processes
+    (``"auto"``: `semgrasp.core.parallel.resolve_workers`) of this machine or of `backend`.
     """
     spec = PRESETS[preset] if isinstance(preset, str) else preset
     indices = list(range(scenes)) if isinstance(scenes, int) else [int(i) for i in scenes]
@@ -323,7 +326,8 @@ def generate(
             indices,
             seed=seed,
             size=size,
-            workers=workers,
+            workers=resolve_workers(workers, len(indices), spawn=True, backend=backend),
+            backend=backend,
             val_fraction=val_fraction,
             catalogue=catalogue,
             preview=preview,
@@ -342,6 +346,7 @@ def _generate(
     seed: int,
     size: tuple[int, int],
     workers: int,
+    backend: Backend,
     val_fraction: float,
     catalogue: str | Path | None,
     preview: int,
@@ -370,7 +375,9 @@ def _generate(
         "preview": preview,
     }
     parts: list[tuple[str, dict[str, Any]]] = []
-    scene_parts = parallel_map(_write_scene, indices, workers=workers, state=state, spawn=True)
+    scene_parts = parallel_map(
+        _write_scene, indices, workers=workers, state=state, spawn=True, backend=backend
+    )
     for done, one_scene in enumerate(scene_parts, start=1):
         parts.extend(one_scene)
         if progress is not None:

@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 
 from semgrasp.core.errors import SemgraspError
+from semgrasp.core.parallel import LOCAL, Backend
 from semgrasp.eval.intervals import wilson_interval
 
 
@@ -62,15 +63,18 @@ def run_trials(
     workers: int,
     state: dict[str, Any],
     progress: Callable[[int, int], None] | None = None,
+    backend: Backend = LOCAL,
 ) -> list[dict[str, Any]]:
-    """``function(k)`` for every trial index, in order, in `workers` spawned processes
-    (`function` reads `state` through `semgrasp.core.parallel.worker_state`)."""
+    """``function(k)`` for every trial index, in order, in `workers` spawned processes of this
+    machine or of `backend` (`function` reads `state` through
+    `semgrasp.core.parallel.worker_state`)."""
     from semgrasp.core.parallel import parallel_map
 
     results = []
-    for done, result in enumerate(
-        parallel_map(function, indices, workers=workers, state=state, spawn=True), start=1
-    ):
+    trial_results = parallel_map(
+        function, indices, workers=workers, state=state, spawn=True, backend=backend
+    )
+    for done, result in enumerate(trial_results, start=1):
         results.append(result)
         if progress is not None:
             progress(done, len(indices))

@@ -37,6 +37,7 @@ from typing import Any
 
 import numpy as np
 
+from semgrasp.core.parallel import LOCAL, Backend
 from semgrasp.sim.robot import home_pose
 from semgrasp.sim.viewpoint import ViewpointMove, binarise, drop_small_regions, plan_move
 
@@ -262,6 +263,7 @@ def run_viewpoint_trials(
     trials: int = 20,
     seed: int = 0,
     workers: int = 1,
+    backend: Backend = LOCAL,
     shard: tuple[int, int] = (0, 1),
     segmenter: str | None = None,
     segmenter_size: int | None = None,
@@ -298,7 +300,7 @@ def run_viewpoint_trials(
     }
     begin = time.perf_counter()
     results = run_trials(
-        _viewpoint_worker, indices, workers=workers, state=state, progress=progress
+        _viewpoint_worker, indices, workers=workers, state=state, progress=progress, backend=backend
     )
     wall = time.perf_counter() - begin
     figures = {r["index"]: r.pop("figure") for r in results if "figure" in r}

@@ -10,9 +10,12 @@ import re
 import sys
 from collections.abc import Callable, Iterator, Mapping
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from semgrasp.core.errors import SemgraspError
+
+if TYPE_CHECKING:
+    from semgrasp.core.parallel import Backend
 
 
 def parse_size(
@@ -66,6 +69,33 @@ def worker_count(text: str) -> int | str:
             f"expected a number of processes ≥ 1 or auto, got {text!r}"
         )
     return value
+
+
+def add_backend_arguments(parser: argparse.ArgumentParser) -> None:
+    """``--backend local|ray`` and ``--address``: where the workers run (docs/cluster.md);
+    read them with `backend_of`."""
+    parser.add_argument(
+        "--backend",
+        choices=("local", "ray"),
+        default="local",
+        help="where the workers run: local processes (default) or a Ray cluster (needs the "
+        "cluster extra; the output folder must be on a file system every node mounts)",
+    )
+    parser.add_argument(
+        "--address",
+        metavar="ADDR",
+        help="with --backend ray: the cluster's head (host:port, or ray://host:10001); "
+        "default: a private Ray instance on this machine",
+    )
+
+
+def backend_of(args: argparse.Namespace) -> Backend:
+    """The `semgrasp.core.parallel.Backend` that ``--backend`` and ``--address`` name."""
+    from semgrasp.core.parallel import Backend
+
+    if args.address and args.backend != "ray":
+        raise SemgraspError("--address: only with --backend ray")
+    return Backend(args.backend, args.address or None)
 
 
 def print_epoch(line: Mapping[str, Any]) -> None:

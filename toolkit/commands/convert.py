@@ -6,7 +6,7 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from semgrasp.commands.arguments import worker_count
+from semgrasp.commands.arguments import add_backend_arguments, backend_of, worker_count
 from semgrasp.core.errors import SemgraspError
 
 # Dedicated flags → (side, option name): passed to the reader ("read") or writer ("write")
@@ -62,6 +62,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("source", metavar="SRC", help="the dataset to read")
     parser.add_argument("dest", metavar="DST", help="the output folder (empty or new)")
     add_dataset_arguments(parser)
+    add_backend_arguments(parser)
     mode = parser.add_mutually_exclusive_group()
     mode.add_argument("--overwrite", action="store_true", help="replace DST's contents")
     mode.add_argument(
@@ -218,6 +219,7 @@ def run_conversion(args: argparse.Namespace, **engine_options: Any) -> int:
             to_format=args.to_format,
             labels=args.labels,
             workers=args.workers,
+            backend=backend_of(args),
             strict=args.strict,
             overwrite=args.overwrite,
             resume=args.resume,

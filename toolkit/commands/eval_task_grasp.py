@@ -7,7 +7,11 @@ from pathlib import Path
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
-    from semgrasp.commands.arguments import add_device_argument
+    from semgrasp.commands.arguments import (
+        add_backend_arguments,
+        add_device_argument,
+        worker_count,
+    )
 
     parser.add_argument("--data", required=True, help="clutter folder (semgrasp synth)")
     parser.add_argument("--split", default="val", help="ImageSets/Segmentation/<split>.txt")
@@ -65,6 +69,14 @@ def configure(parser: argparse.ArgumentParser) -> None:
         help="grow the predicted masks by PX pixels (default 0: as segmented)",
     )
     add_device_argument(parser)
+    parser.add_argument(
+        "--workers",
+        type=worker_count,
+        default=1,
+        metavar="N",
+        help="processes scoring images, each loading the models (default 1: this process)",
+    )
+    add_backend_arguments(parser)
     parser.add_argument("--out", help="JSON record (default: beside --grasp)")
     parser.add_argument("--table", help="Markdown table (default: beside the record)")
 
@@ -113,14 +125,16 @@ def _rows(args: argparse.Namespace) -> list[tuple[str, str, dict[str, object]]]:
 
 
 def run(args: argparse.Namespace) -> int:
-    from semgrasp.commands.arguments import zoo_default
+    import functools
+
+    from semgrasp.commands.arguments import backend_of, zoo_default
     from semgrasp.core.atomic import atomic_write_text
     from semgrasp.core.errors import SemgraspError
     from semgrasp.core.records import device_facts, write_record
     from semgrasp.datasets.grasp_dataset import ClutterSource
     from semgrasp.eval.task_grasp import evaluate_task_grasp
     from semgrasp.models.checkpoint import record_dir
-    from semgrasp.pipelines.methods import ModelCache, build_method, mask_mode
+    from semgrasp.pipelines.methods import ModelCache, build_methods, mask_mode
     from semgrasp.training.distributed import pick_device
 
     args.device = str(pick_device(args.device))  # auto: a GPU when there is one
@@ -157,11 +171,19 @@ def run(args: argparse.Namespace) -> int:
                 f"{flag} {net}: the network takes {inputs!r} inputs; {flag} needs "
                 + ("the mask channel (rgbd-mask)" if wanted == "channel" else "no mask channel")
             )
-    methods = {label: build_method(name, options, models) for label, name, options in _rows(args)}
+    backend = backend_of(args)
+    rows = _rows(args)
+    methods = build_methods(rows, models=models)  # fails here, before workers, on bad options
     detector = models.detector(args.det) if args.det else None
     if args.by_objects and detector is None:
         raise SemgraspError("--by-objects needs a detector (--det)")
-    metric = evaluate_task_grasp(source, methods)
+    in_process = backend.name == "local" and args.workers == 1
+    metric = evaluate_task_grasp(
+        source,
+        methods if in_process else functools.partial(build_methods, rows, args.device),
+        workers=args.workers,
+        backend=backend,
+    )
     results = metric.compute()
     table4 = None
     if args.by_objects:

@@ -63,7 +63,7 @@ def run(args: argparse.Namespace) -> int:
 
     from rich.console import Console
 
-    from semgrasp.commands.arguments import progress_bar
+    from semgrasp.commands.arguments import backend_of, progress_bar
     from semgrasp.commands.sim_options import calibration_options, check_run_options
     from semgrasp.core.errors import SemgraspError
     from semgrasp.core.image_io import write_image
@@ -104,6 +104,7 @@ def run(args: argparse.Namespace) -> int:
             trials=args.trials,
             seed=args.seed,
             workers=args.workers,
+            backend=backend_of(args),
             shard=shard,
             method_options={k: v for k, v in options.items() if v},
             figure_trials=args.figures,

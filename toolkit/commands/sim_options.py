@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import argparse
 
+from semgrasp.commands.arguments import add_backend_arguments
+
 
 def add_run_options(parser: argparse.ArgumentParser, *, trials: int, out: str) -> None:
     """Trials, seed, workers, shard, image size, catalogue, hand-eye calibration, output."""
@@ -14,6 +16,7 @@ def add_run_options(parser: argparse.ArgumentParser, *, trials: int, out: str) -
     parser.add_argument(
         "--workers", type=int, default=1, help="processes (spawned), each with its own renderer"
     )
+    add_backend_arguments(parser)
     parser.add_argument(
         "--shard",
         default=None,

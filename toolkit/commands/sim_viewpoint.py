@@ -51,7 +51,7 @@ def run(args: argparse.Namespace) -> int:
 
     from rich.console import Console
 
-    from semgrasp.commands.arguments import progress_bar
+    from semgrasp.commands.arguments import backend_of, progress_bar
     from semgrasp.commands.sim_options import calibration_options, check_run_options
     from semgrasp.core.errors import SemgraspError
     from semgrasp.core.image_io import write_image
@@ -76,6 +76,7 @@ def run(args: argparse.Namespace) -> int:
             trials=args.trials,
             seed=args.seed,
             workers=args.workers,
+            backend=backend_of(args),
             shard=shard,
             segmenter=args.segmenter,
             segmenter_size=args.segmenter_size,

@@ -5,6 +5,8 @@ from __future__ import annotations
 import argparse
 import dataclasses
 
+from semgrasp.commands.arguments import add_backend_arguments, backend_of, worker_count
+
 PRESET_NAMES = ("dense", "stacked", "discrete", "demo")  # sim.synth.PRESETS, not imported here
 
 
@@ -56,7 +58,14 @@ def configure(parser: argparse.ArgumentParser) -> None:
         default=0.2,
         help="share of scenes in ImageSets val.txt (split by scene)",
     )
-    parser.add_argument("--workers", type=int, default=1, help="processes, each rendering")
+    parser.add_argument(
+        "--workers",
+        type=worker_count,
+        default=1,
+        metavar="N",
+        help="processes, each rendering (default 1; auto: the usable cores, one per 8 scenes)",
+    )
+    add_backend_arguments(parser)
     parser.add_argument("--catalogue", default=None, help="an object catalogue YAML of yours")
     parser.add_argument(
         "--preview",
@@ -101,6 +110,7 @@ def run(args: argparse.Namespace) -> int:
             seed=args.seed,
             size=size,
             workers=args.workers,
+            backend=backend_of(args),
             val_fraction=args.val_fraction,
             catalogue=args.catalogue,
             overwrite=args.overwrite,
@@ -129,6 +139,7 @@ def _run_benchmark(args: argparse.Namespace) -> int:
             splits=splits,
             limit=args.limit,
             workers=args.workers,
+            backend=backend_of(args),
             overwrite=args.overwrite,
             progress=progress,
         )

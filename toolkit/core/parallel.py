@@ -1,10 +1,12 @@
 """One function over many items, in order, in worker processes: the pool every command with
 independent items uses (conversion, checks, statistics, synthetic scenes, simulated trials).
 
-`parallel_map(function, items, workers=, state=, spawn=)` yields ``function(item)`` in item
-order. The shared objects a function needs (a reader and writer, a renderer's settings) go in
-`state`, which every worker receives once; the function reads it with `worker_state()`. A
-worker that dies (killed, out of memory, a crash in C code) raises `WorkerDied` at once.
+`parallel_map(function, items, workers=, state=, spawn=, backend=)` yields ``function(item)``
+in item order. The shared objects a function needs (a reader and writer, a renderer's
+settings) go in `state`, which every worker receives once; the function reads it with
+`worker_state()`. A worker that dies (killed, out of memory, a crash in C code) raises
+`WorkerDied` at once. The workers are processes of this machine, or with
+``Backend("ray", address)`` actors of a Ray cluster (`semgrasp.core.ray_backend`).
 """
 
 from __future__ import annotations
@@ -13,6 +15,7 @@ import multiprocessing
 import os
 import sys
 from collections.abc import Callable, Iterator
+from dataclasses import dataclass
 from typing import Any
 
 from semgrasp.core.errors import SemgraspError
@@ -20,7 +23,22 @@ from semgrasp.core.errors import SemgraspError
 _STATE: dict[str, Any] = {}
 
 
-def _initialise(state: dict[str, Any], workers: int = 1) -> None:
+@dataclass(frozen=True)
+class Backend:
+    """Where `parallel_map` runs its workers: ``local`` (processes of this machine) or ``ray``
+    (actors of the Ray cluster at `address`; a private Ray instance on this machine when
+    `address` is None)."""
+
+    name: str = "local"
+    address: str | None = None
+
+
+LOCAL = Backend()
+BACKENDS = ("local", "ray")
+
+
+def initialise_worker(state: dict[str, Any], workers: int = 1) -> None:
+    """Make `state` this process's `worker_state()` (in a worker, before its first item)."""
     _STATE.clear()
     _STATE.update(state)
     _share_cores(workers)
@@ -54,19 +72,25 @@ def parallel_map(
     workers: int | str,
     state: dict[str, Any],
     spawn: bool = False,
+    backend: Backend = LOCAL,
 ) -> Iterator[Any]:
     """Yield ``function(item)`` for every item, in order, using `workers` processes.
 
-    With `spawn`, the workers are fresh processes (`function` and `state` must pickle).
+    With `spawn`, the workers are fresh processes (`function` and `state` must pickle); Ray
+    workers always are.
 
     `function` reads shared objects (reader, writer) from the module-level state, set to
     `state` in every worker (and in this process when ``workers == 1``). The worker processes
     start when this is called (before the caller starts threads such as a progress bar);
     closing the returned generator stops them. `workers` ``"auto"``: `resolve_workers`.
     """
-    workers = resolve_workers(workers, len(items), spawn=spawn)
+    workers = resolve_workers(workers, len(items), spawn=spawn, backend=backend)
+    if backend.name == "ray":
+        from semgrasp.core.ray_backend import ray_map
+
+        return ray_map(function, items, workers=workers, state=state, address=backend.address)
     if workers <= 1 or len(items) <= 1:
-        _initialise(state)
+        initialise_worker(state)
         return (function(item) for item in items)
     return _PoolResults(function, items, workers, state, spawn)
 
@@ -94,7 +118,10 @@ class _PoolResults:
         from concurrent.futures import ProcessPoolExecutor
 
         self._pool = ProcessPoolExecutor(
-            workers, mp_context=_context(spawn), initializer=_initialise, initargs=(state, workers)
+            workers,
+            mp_context=_context(spawn),
+            initializer=initialise_worker,
+            initargs=(state, workers),
         )
         chunk = max(1, min(8, len(items) // (workers * 8)))
         self._results = self._pool.map(function, items, chunksize=chunk)
@@ -162,13 +189,20 @@ def fork_is_safe() -> bool:
     return threading.active_count() == 1 and "torch" not in sys.modules
 
 
-def resolve_workers(workers: int | str, items: int, *, spawn: bool = False) -> int:
+def resolve_workers(
+    workers: int | str, items: int, *, spawn: bool = False, backend: Backend = LOCAL
+) -> int:
     """The worker count for `items` items: `workers` as given, or for ``"auto"`` the usable
     cores, capped so each worker gets at least `MIN_ITEMS_PER_WORKER` items and
     `WORKER_MEMORY` bytes of the available memory; at least 1. ``auto`` stays in this process
-    (1) where forked workers are not safe (`fork_is_safe`; `spawn` workers always are)."""
+    (1) where forked workers are not safe (`fork_is_safe`; `spawn` workers always are). On
+    Ray, ``auto`` is the cluster's CPUs, capped by the items the same way."""
     if workers != AUTO:
         return max(1, int(workers))
+    if backend.name == "ray":
+        from semgrasp.core.ray_backend import cluster_cpus
+
+        return max(1, min(cluster_cpus(backend.address), items // MIN_ITEMS_PER_WORKER))
     if not spawn and _context(False).get_start_method() == "fork" and not fork_is_safe():
         return 1
     memory = available_memory()

@@ -30,7 +30,7 @@ network: ``channel`` for one trained with the mask as an input channel, else ``b
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -147,6 +147,18 @@ def build_method(
 
 
 # -- the methods ------------------------------------------------------------------------------
+
+
+def build_methods(
+    rows: Sequence[tuple[str, str, dict[str, Any]]],
+    device: Any = "cpu",
+    models: ModelCache | None = None,
+) -> dict[str, Method]:
+    """``{row name: method}`` of ``(row name, registered method, options)`` rows, sharing one
+    `ModelCache` (each model loaded once). ``functools.partial(build_methods, rows, device)``
+    is what worker processes build their own methods with."""
+    models = models or ModelCache(device)
+    return {label: build_method(name, options, models) for label, name, options in rows}
 
 
 class PipelineMethod:
