@@ -10,6 +10,12 @@ one process, with no rasterisation or bookkeeping. Each is run `repeats` times, 
 The headline numbers use the best run of each (as `timeit` advises: other processes on a
 shared machine only ever add time); medians are recorded too. Targets: conversion (1 worker)
 ≤ 1.5 × baseline; 2 workers ≥ 1.7 × 1 worker.
+
+The *default* run is what a user types: ``semgrasp convert --from labelme --to voc SRC DST``
+with no other option, as a fresh process (start-up, imports and ``--workers auto``
+included), timed from outside. labelme's own converter (GPL, not a dependency) is not run
+here: given its seconds on the same dataset (`labelme_s`), the record holds the ratio, whose
+target is ≥ 2.
 """
 
 from __future__ import annotations
@@ -27,6 +33,7 @@ from typing import Any
 LABELME_EXAMPLES = ("semantic/data_annotated", "instance/data_annotated", "primitives", "tutorial")
 TARGET_COST = 1.5
 TARGET_SPEEDUP = 1.7
+TARGET_VS_LABELME = 2.0
 
 
 def build_dataset(fixtures: Path, dest: Path, images: int) -> int:
@@ -86,10 +93,28 @@ def _baseline(source: Path, converted: Path, scratch: Path) -> float:
     return time.perf_counter() - started
 
 
+def _default_process(source: Path, dest: Path) -> float:
+    """Seconds of a fresh ``semgrasp convert --from labelme --to voc SRC DST`` process."""
+    import subprocess
+    import sys
+
+    code = "import sys; from semgrasp.cli import main; sys.exit(main(sys.argv[1:]))"
+    argv = ["convert", "--from", "labelme", "--to", "voc", str(source), str(dest), "--quiet"]
+    started = time.perf_counter()
+    subprocess.run([sys.executable, "-c", code, *argv], check=True, capture_output=True)
+    return time.perf_counter() - started
+
+
 def run_benchmark(
-    fixtures: Path, *, images: int = 240, repeats: int = 3, workers: tuple[int, ...] = (1, 2)
+    fixtures: Path,
+    *,
+    images: int = 240,
+    repeats: int = 3,
+    workers: tuple[int, ...] = (1, 2),
+    labelme_s: float | None = None,
 ) -> dict[str, Any]:
-    """Run the benchmark (see the module docstring); returns the record's fields."""
+    """Run the benchmark (see the module docstring); returns the record's fields.
+    `labelme_s`: seconds labelme's converter took on the same dataset, if measured."""
     from semgrasp.datasets.convert import convert
 
     load_before = os.getloadavg() if hasattr(os, "getloadavg") else None
@@ -99,6 +124,7 @@ def run_benchmark(
         count = build_dataset(fixtures, source, images)
         timings: dict[str, list[float]] = {f"workers_{n}": [] for n in workers}
         timings["baseline"] = []
+        timings["default_process"] = []
         skipped = 0
         for repeat in range(repeats):
             for n in workers:
@@ -109,9 +135,11 @@ def run_benchmark(
             timings["baseline"].append(
                 _baseline(source, root / f"voc_{workers[0]}_{repeat}", root / f"base_{repeat}")
             )
+            timings["default_process"].append(_default_process(source, root / f"default_{repeat}"))
             for n in workers:
                 shutil.rmtree(root / f"voc_{n}_{repeat}")
             shutil.rmtree(root / f"base_{repeat}")
+            shutil.rmtree(root / f"default_{repeat}")
     median = {key: statistics.median(values) for key, values in timings.items()}
     best = {key: min(values) for key, values in timings.items()}
     results: dict[str, Any] = {
@@ -133,15 +161,23 @@ def run_benchmark(
             }
     results["target_cost_vs_baseline"] = TARGET_COST
     results["target_speedup"] = TARGET_SPEEDUP
+    results["labelme_s"] = labelme_s
+    results["vs_labelme"] = None if labelme_s is None else labelme_s / best["default_process"]
+    results["target_vs_labelme"] = TARGET_VS_LABELME
     results["meets_targets"] = bool(
         results["cost_vs_baseline"] <= TARGET_COST
         and all(value >= TARGET_SPEEDUP for value in results.get("speedup", {}).values())
+        and (results["vs_labelme"] is None or results["vs_labelme"] >= TARGET_VS_LABELME)
     )
     results["load_average_before"] = list(load_before) if load_before else None
     results["load_average_after"] = list(os.getloadavg()) if hasattr(os, "getloadavg") else None
     results["notes"] = (
         "conversion = semgrasp convert --from labelme --to voc, whole call timed; baseline = "
         "decode each source image + encode its JPEG and two label PNGs, one process. JPEG "
-        "sources without EXIF rotation are copied byte for byte after a validating decode."
+        "sources without EXIF rotation are copied byte for byte after a validating decode. "
+        "default_process = a fresh `semgrasp convert --from labelme --to voc SRC DST` "
+        "process, default options (--workers auto), timed from outside; vs_labelme = "
+        "labelme_s / its best (labelme_s: given with --labelme-seconds, measured by the user; "
+        "labelme is GPL and not run here)."
     )
     return results

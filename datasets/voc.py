@@ -84,6 +84,12 @@ def voc_colormap(count: int = 256) -> np.ndarray:
 _PALETTE = voc_colormap().flatten().tolist()
 
 
+# zlib level of the label PNGs: 3 encodes label maps about 3× faster than Pillow's default 6
+# for files about 40 % larger (120 LabelMe examples: 0.12 s vs 0.34 s, 654 kB vs 463 kB) —
+# the encoding was the largest cost of a conversion (docs/convert.md).
+LABEL_PNG_COMPRESSION = 3
+
+
 def write_palette_png(path: Path, label: np.ndarray) -> None:
     """Write an HxW uint8 map as a mode-P PNG with the VOC palette, atomically."""
     from PIL import Image
@@ -91,7 +97,7 @@ def write_palette_png(path: Path, label: np.ndarray) -> None:
     image = Image.fromarray(np.ascontiguousarray(label, dtype=np.uint8), mode="P")
     image.putpalette(_PALETTE)
     with atomic_path(path) as temporary:
-        image.save(temporary, format="PNG")
+        image.save(temporary, format="PNG", compress_level=LABEL_PNG_COMPRESSION)
 
 
 def read_label_png(path: Path, *, max_pixels: int | None = None) -> np.ndarray:

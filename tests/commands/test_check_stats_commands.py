@@ -1,5 +1,7 @@
 import json
 
+import pytest
+
 from semgrasp.cli import main
 
 
@@ -62,6 +64,8 @@ def test_bench_convert_writes_a_record(shared_fixtures, tmp_path, capsys):
             "16",
             "--repeats",
             "1",
+            "--labelme-seconds",
+            "2.0",
             "--out",
             str(record),
         ]
@@ -69,8 +73,18 @@ def test_bench_convert_writes_a_record(shared_fixtures, tmp_path, capsys):
     assert code == 0
     data = json.loads(record.read_text())
     assert data["kind"] == "bench.convert" and data["images"] == 16 and data["skipped"] == 0
-    assert set(data["images_per_second"]) == {"workers_1", "workers_2", "baseline"}
+    assert set(data["images_per_second"]) == {
+        "workers_1",
+        "workers_2",
+        "baseline",
+        "default_process",
+    }
     assert data["cost_vs_baseline"] > 0 and data["speedup"]["workers_2"] > 0
+    default = data["best_seconds"]["default_process"]  # a fresh process: more than in-process
+    assert default > data["best_seconds"]["workers_1"] * 0.5
+    assert data["vs_labelme"] == pytest.approx(2.0 / default)
+    assert data["target_vs_labelme"] == 2.0
+    assert "default options, whole process" in capsys.readouterr().out
 
 
 def test_stats_counts_grasps_and_writes_files_only_under_out(tmp_path, capsys, monkeypatch):

@@ -18,6 +18,13 @@ def configure(parser: argparse.ArgumentParser) -> None:
         "--workers", type=int, nargs="+", default=[1, 2], help="worker counts (default 1 2)"
     )
     parser.add_argument(
+        "--labelme-seconds",
+        type=float,
+        metavar="S",
+        help="seconds labelme's labelme2voc.py (--noobject --noviz) took on the same dataset "
+        "(make it with --images N; labelme is not run here): the record gets the ratio",
+    )
+    parser.add_argument(
         "--out",
         default="runs/bench/convert.json",
         metavar="PATH",
@@ -38,7 +45,11 @@ def run(args: argparse.Namespace) -> int:
     console = Console(soft_wrap=True)
     with console.status(f"converting {args.images} images {args.repeats} times…"):
         results = run_benchmark(
-            fixtures, images=args.images, repeats=args.repeats, workers=tuple(args.workers)
+            fixtures,
+            images=args.images,
+            repeats=args.repeats,
+            workers=tuple(args.workers),
+            labelme_s=args.labelme_seconds,
         )
     for key, rate in results["images_per_second"].items():
         console.print(
@@ -55,6 +66,13 @@ def run(args: argparse.Namespace) -> int:
             f"speed-up {key} = {value:.2f}× (median {results['speedup_median'][key]:.2f}×; "
             f"target ≥ {results['target_speedup']})"
         )
+    default = results["best_seconds"]["default_process"]
+    line = f"default options, whole process: {default:.2f} s"
+    if results["vs_labelme"] is not None:
+        line += (
+            f"; labelme {args.labelme_seconds:.2f} s = {results['vs_labelme']:.2f}× (target ≥ 2)"
+        )
+    console.print(line)
     load = results["load_average_before"]
     if load and load[0] > 0.5:
         console.print(
