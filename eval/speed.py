@@ -56,17 +56,47 @@ class Candidate:
     finish: Callable[[Any], Any]
 
 
+@dataclass(frozen=True)
+class Speedups:
+    """What the eager path may turn on (`semgrasp bench model`; for GPUs): `amp` autocast to
+    ``bfloat16`` or ``float16`` (None: off), `channels_last` memory format for the model and
+    its input, `compile` the model with ``torch.compile`` (compiled during the warm-up)."""
+
+    amp: str | None = None
+    channels_last: bool = False
+    compile: bool = False
+
+    def to_json(self) -> dict[str, Any]:
+        return {"amp": self.amp, "channels_last": self.channels_last, "compile": self.compile}
+
+
 def torch_candidate(
-    name: str, model: nn.Module, images: np.ndarray, device: torch.device, dtype: torch.dtype
+    name: str,
+    model: nn.Module,
+    images: np.ndarray,
+    device: torch.device,
+    dtype: torch.dtype,
+    speedups: Speedups = Speedups(),
 ) -> Candidate:
+    import contextlib
+
     model = model.eval().to(device=device, dtype=dtype)
+    memory = torch.channels_last if speedups.channels_last else torch.contiguous_format
+    model = model.to(memory_format=memory)
+    run = torch.compile(model) if speedups.compile else model
+    autocast = (
+        (lambda: torch.autocast(device.type, dtype=getattr(torch, speedups.amp)))
+        if speedups.amp
+        else contextlib.nullcontext
+    )
 
     def prepare() -> torch.Tensor:
-        return torch.from_numpy(normalise_image(images)).to(device=device, dtype=dtype)
+        tensor = torch.from_numpy(normalise_image(images)).to(device=device, dtype=dtype)
+        return tensor.contiguous(memory_format=memory)
 
     def network(tensor: torch.Tensor) -> torch.Tensor:
-        with torch.inference_mode():
-            return model(tensor)
+        with torch.inference_mode(), autocast():
+            return run(tensor)
 
     def finish(logits: torch.Tensor) -> np.ndarray:
         return logits.argmax(1).to(torch.uint8).cpu().numpy()
@@ -191,8 +221,10 @@ def benchmark(
     dtype: str = "float32",
     work_dir: str | None = None,
     seed: int = 0,
+    speedups: Speedups = Speedups(),
 ) -> dict[str, Any]:
     """Time `specs` alternately under the FPS protocol; returns the record's fields.
+    `speedups` apply to the eager candidates.
 
     ONNX candidates are exported from the same eager model (same weights) into `work_dir`
     (a temporary folder when None) and run by onnxruntime on the CPU with `threads` threads.
@@ -229,7 +261,9 @@ def benchmark(
                 }
             )
             if spec.runtime == "eager":
-                candidates.append(torch_candidate(label, model, images, torch_device, torch_dtype))
+                candidates.append(
+                    torch_candidate(label, model, images, torch_device, torch_dtype, speedups)
+                )
             elif spec.runtime == "onnx":
                 from semgrasp.models.export import OnnxModel, export_onnx
 
@@ -263,6 +297,7 @@ def benchmark(
             },
             "num_classes": num_classes,
             "weights": "random (speed does not depend on them)",
+            "speedups": speedups.to_json(),
         },
         "environment": environment(torch_device, threads, torch_dtype),
         "models": facts,

@@ -5,6 +5,11 @@ Each run generates `scenes` scenes of `objects` objects (dense layout, a top-dow
 the command. The first finished scene carries each worker's one-off renderer set-up (seconds
 on a software Vulkan driver), so the record gives both the overall rate and the steady rate
 measured from the first finished scene to the last.
+
+`renderer_start` measures that set-up alone, in fresh processes (`semgrasp.sim.render_probe`:
+import, scene, first frame): once with an empty shader cache (the first-ever start) and
+once more with the cache that start filled (`semgrasp.core.render_cache`). Targets (issue
+#20, one worker): first scene ≤ 1.5 s, ≥ 8 scenes/s overall.
 """
 
 from __future__ import annotations
@@ -16,6 +21,41 @@ from pathlib import Path
 from typing import Any
 
 from semgrasp.sim.synth import PRESETS, generate
+
+TARGET_FIRST_SCENE_S = 1.5
+TARGET_SCENES_PER_S = 8.0
+
+
+def renderer_start(size: tuple[int, int] = (320, 240)) -> dict[str, Any]:
+    """Seconds of a fresh process's renderer start (`size` (width, height)), first-ever
+    (empty shader cache) and cached: ``{"first_ever": {...}, "cached": {...}}`` with each
+    process's wall time and its first frame's (`first_frame_s`, import and scene included)."""
+    import json
+    import os
+    import subprocess
+    import sys
+
+    from semgrasp.core.render_cache import MESA_VARIABLES, ROOT_VARIABLE
+
+    result: dict[str, Any] = {}
+    with tempfile.TemporaryDirectory(prefix="semgrasp-render-cache-") as cache:
+        env = {k: v for k, v in os.environ.items() if k not in MESA_VARIABLES}
+        env[ROOT_VARIABLE] = cache
+        command = [sys.executable, "-m", "semgrasp.sim.render_probe", "--frames", "0"]
+        command += ["--width", str(size[0]), "--height", str(size[1])]
+        for name in ("first_ever", "cached"):
+            started = time.perf_counter()
+            done = subprocess.run(command, env=env, capture_output=True, text=True)
+            wall = time.perf_counter() - started
+            lines = done.stdout.strip().splitlines()
+            probe = json.loads(lines[-1]) if lines else {"ok": False, "error": done.stderr[-300:]}
+            result[name] = {
+                "ok": probe.get("ok", False),
+                "process_s": round(wall, 3),
+                "first_frame_s": probe.get("first_frame_s"),
+                "error": probe.get("error"),
+            }
+    return result
 
 
 def run_synth_benchmark(
@@ -63,10 +103,30 @@ def run_synth_benchmark(
                 "steady_scenes_per_s": None if steady is None else round(steady, 3),
             }
         )
+    start = renderer_start(size)
+    one = next((run for run in runs if run["workers"] == 1), None)
+    targets = {
+        "first_scene_s": TARGET_FIRST_SCENE_S,
+        "scenes_per_s": TARGET_SCENES_PER_S,
+        "workers": 1,
+    }
+    met = None
+    if one is not None:
+        met = {
+            "first_scene_s": one["first_scene_s"] <= TARGET_FIRST_SCENE_S,
+            "scenes_per_s": one["scenes_per_s"] >= TARGET_SCENES_PER_S,
+        }
     return {
         "objects": objects,
         "views_per_scene": views,
         "size": list(size),
         "seed": seed,
         "runs": runs,
+        "renderer_start": start,
+        "targets": targets,
+        "meets_targets": met,
+        "notes": "first_scene_s includes the worker's renderer start; renderer_start.cached "
+        "is that start alone with a warm shader cache. On a software Vulkan driver (lavapipe) "
+        "most of it is SAPIEN computing its BRDF lookup table on the device at the first "
+        "frame, which no cache holds (docs/synthetic-data.md).",
     }

@@ -60,6 +60,11 @@ COMMANDS: tuple[Command, ...] = (
     Command("bench model", "semgrasp.commands.bench_model", "FPS, params and FLOPs of one model"),
     Command("bench compare", "semgrasp.commands.bench_compare", "two models timed alternately"),
     Command("bench synth", "semgrasp.commands.bench_synth", "scenes per second of semgrasp synth"),
+    Command(
+        "bench trials",
+        "semgrasp.commands.bench_trials",
+        "grasp trials per minute per method, 1 and 2 workers",
+    ),
     Command("augment", "semgrasp.commands.augment", "augmented copies of a dataset"),
     Command("sim viewpoint", "semgrasp.commands.sim_viewpoint", "viewpoint-adjustment trials"),
     Command("sim grasp", "semgrasp.commands.sim_grasp", "task-oriented grasp trials in SAPIEN"),

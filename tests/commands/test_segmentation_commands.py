@@ -166,3 +166,43 @@ def test_bench_model_writes_a_record(tmp_path):
     record = json.loads(out.read_text())
     assert record["kind"] == "bench.model" and record["protocol"]["batch"] == 1
     assert record["models"][0]["timing"]["network"]["fps"] > 0
+
+
+@pytest.mark.parametrize(
+    ("flags", "speedups"),
+    [
+        (["--amp", "bf16", "--channels-last"], {"amp": "bfloat16", "channels_last": True}),
+        pytest.param(["--compile"], {"compile": True}, marks=pytest.mark.slow),  # ~70 s here
+    ],
+    ids=["amp-channels-last", "compile"],
+)
+def test_bench_model_gpu_speedups_run_and_are_recorded(tmp_path, flags, speedups):
+    """AMP, channels-last and torch.compile (the GPU recipe of docs/segmentation.md) run on
+    the CPU too, and the record says which were on."""
+    out = tmp_path / "bench.json"
+    small = ["--option", "width_mult=0.5", "--option", "decoder_channels=16"]
+    args = ["bench", "model", "improved_deeplabv3plus", "--size", "32", "--warmup", "1",
+            "--iterations", "2", "--threads", "1", "--out", str(out), *small, *flags]  # fmt: skip
+    assert main(args) == 0
+    record = json.loads(out.read_text())
+    recorded = record["protocol"]["speedups"]
+    assert {key: recorded[key] for key in speedups} == speedups
+    assert record["models"][0]["timing"]["network"]["fps"] > 0
+    assert record["target"] is None  # the FPS target is for 512², batch 1
+
+
+def test_the_fps_target_is_judged_on_a_gpu_only():
+    from semgrasp.commands.bench_model import fps_target
+
+    def fields(fps):
+        timing = {"network": {"fps": fps}}
+        models = [{"model": "improved_deeplabv3plus", "timing": timing}]
+        return {"protocol": {"size": [512, 512], "batch": 1}, "models": models}
+
+    assert fps_target(fields(150.0), "cuda")["met"] is True
+    assert fps_target(fields(90.0), "cuda:1")["met"] is False
+    on_cpu = fps_target(fields(3.0), "cpu")
+    assert on_cpu["met"] is None and "GPU" in on_cpu["note"] and on_cpu["measured_fps"] == 3.0
+    other = fields(150.0)
+    other["models"][0]["model"] = "deeplabv3plus"
+    assert fps_target(other, "cuda") is None

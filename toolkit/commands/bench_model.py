@@ -17,6 +17,20 @@ def add_common(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--dtype", default="float32", choices=["float32", "float16", "bfloat16"])
     parser.add_argument("--warmup", type=int, default=5)
     parser.add_argument("--iterations", type=int, default=30)
+    parser.add_argument(
+        "--amp",
+        choices=["bf16", "fp16"],
+        help="autocast the eager models to bfloat16 or float16 (mixed precision; for GPUs)",
+    )
+    parser.add_argument(
+        "--channels-last", action="store_true", help="channels-last memory format (for GPUs)"
+    )
+    parser.add_argument(
+        "--compile",
+        action="store_true",
+        help="torch.compile the eager models (compiled during the warm-up; needs a C++ "
+        "compiler on the CPU)",
+    )
     parser.add_argument("--num-classes", type=int, default=21)
     parser.add_argument(
         "--option",
@@ -58,7 +72,7 @@ def execute(kind: str, specs: list, args: argparse.Namespace) -> dict[str, Any]:
     from semgrasp.commands.arguments import parse_size
     from semgrasp.core.errors import SemgraspError
     from semgrasp.core.records import make_record, write_record
-    from semgrasp.eval.speed import benchmark
+    from semgrasp.eval.speed import Speedups, benchmark
     from semgrasp.models.registry import list_models
     from semgrasp.training.distributed import pick_device
 
@@ -80,7 +94,13 @@ def execute(kind: str, specs: list, args: argparse.Namespace) -> dict[str, Any]:
         warmup=args.warmup,
         iterations=args.iterations,
         dtype=args.dtype,
+        speedups=Speedups(
+            amp={"bf16": "bfloat16", "fp16": "float16"}.get(args.amp or ""),
+            channels_last=args.channels_last,
+            compile=args.compile,
+        ),
     )
+    fields["target"] = fps_target(fields, args.device)
     record = make_record(kind, **fields)
     stamp = dt.datetime.now(dt.timezone.utc).strftime("%Y%m%d-%H%M%S")
     out = Path(args.out or f"runs/bench/{kind.replace('.', '-')}-{stamp}.json")
@@ -105,6 +125,30 @@ def execute(kind: str, specs: list, args: argparse.Namespace) -> dict[str, Any]:
     )
     print(f"record: {out}")
     return record
+
+
+TARGET_FPS = 100.0  # issue #20: improved DeepLabV3+, 512², batch 1, an H100-class GPU
+
+
+def fps_target(fields: dict[str, Any], device: str) -> dict[str, Any] | None:
+    """The FPS target for the improved model at 512², batch 1, on a GPU, with its verdict
+    (None where the run is not that case)."""
+    protocol = fields["protocol"]
+    if protocol["size"] != [512, 512] or protocol["batch"] != 1:
+        return None
+    improved = [f for f in fields["models"] if f["model"] == "improved_deeplabv3plus"]
+    if not improved:
+        return None
+    fps = improved[0]["timing"]["network"]["fps"]
+    on_gpu = device.startswith("cuda")
+    return {
+        "fps": TARGET_FPS,
+        "model": "improved_deeplabv3plus",
+        "applies_to": "512², batch 1, an H100-class GPU",
+        "measured_fps": fps,
+        "met": (fps >= TARGET_FPS) if on_gpu else None,
+        "note": None if on_gpu else "run on the CPU: the target is for a GPU",
+    }
 
 
 def run(args: argparse.Namespace) -> int:

@@ -58,6 +58,22 @@ def run(args: argparse.Namespace) -> int:
         )
     console = Console()
     console.print(table)
+    for name, start in result["renderer_start"].items():
+        if start["ok"]:
+            console.print(
+                f"renderer start, {name.replace('_', '-')} shader cache: first frame "
+                f"{start['first_frame_s']:.2f} s (process {start['process_s']:.2f} s)"
+            )
+        else:
+            console.print(f"renderer start, {name}: failed ({start['error']})")
+    met = result["meets_targets"]
+    if met is not None:
+        targets = result["targets"]
+        console.print(
+            f"targets (1 worker): first scene ≤ {targets['first_scene_s']} s "
+            f"{'met' if met['first_scene_s'] else 'not met'}, ≥ {targets['scenes_per_s']} "
+            f"scenes/s {'met' if met['scenes_per_s'] else 'not met'}"
+        )
     path = write_record(args.out, make_record("bench.synth", **result))
     console.print(f"record written to {path}")
     return 0

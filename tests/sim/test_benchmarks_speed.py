@@ -1,0 +1,57 @@
+"""`semgrasp bench synth` and `semgrasp bench trials`: their records hold what was measured,
+the renderer's first-ever and cached start, and the issue's targets with a verdict each."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from semgrasp.cli import main
+
+pytestmark = [pytest.mark.sim, pytest.mark.slow]
+
+
+def test_bench_synth_records_rates_start_up_and_targets(tmp_path, capsys):
+    out = tmp_path / "synth.json"
+    args = ["bench", "synth", "--scenes", "2", "--objects", "3", "--size", "96x72"]
+    assert main([*args, "--workers", "1", "--out", str(out)]) == 0
+    record = json.loads(out.read_text())
+    assert record["kind"] == "bench.synth"
+    (run,) = record["runs"]
+    assert run["workers"] == 1 and run["scenes"] == 2 and 0 < run["first_scene_s"] <= run["wall_s"]
+    start = record["renderer_start"]
+    assert start["first_ever"]["ok"] and start["cached"]["ok"]
+    for name in ("first_ever", "cached"):
+        assert 0 < start[name]["first_frame_s"] < start[name]["process_s"]
+    assert record["targets"] == {"first_scene_s": 1.5, "scenes_per_s": 8.0, "workers": 1}
+    met = record["meets_targets"]
+    assert met["first_scene_s"] == (run["first_scene_s"] <= 1.5)
+    assert met["scenes_per_s"] == (run["scenes_per_s"] >= 8.0)
+    assert "renderer start, cached shader cache" in capsys.readouterr().out
+
+
+def test_bench_trials_records_every_method_and_worker_count(tmp_path, capsys):
+    out = tmp_path / "trials.json"
+    args = ["bench", "trials", "--methods", "oracle", "--trials", "2", "--size", "96x72"]
+    assert main([*args, "--workers", "1", "2", "--out", str(out)]) == 0
+    record = json.loads(out.read_text())
+    assert record["kind"] == "bench.trials" and record["size"] == [96, 72]
+    assert [(r["method"], r["workers"]) for r in record["runs"]] == [("oracle", 1), ("oracle", 2)]
+    one, two = record["runs"]
+    assert one["successes"] == two["successes"]  # the same trials whatever the workers
+    for run in record["runs"]:
+        assert run["trials_per_minute"] == pytest.approx(60 * 2 / run["wall_s"], rel=0.01)
+        assert 0 < run["first_trial_s"] <= run["wall_s"]
+    ratio = two["trials_per_minute"] / one["trials_per_minute"]
+    assert record["speedup"]["oracle"] == pytest.approx(ratio, rel=0.01)
+    met = record["meets_targets"]["oracle"]
+    assert met["trials_per_minute"] == (one["trials_per_minute"] >= 300)
+    assert met["speedup_1_to_2"] == (record["speedup"]["oracle"] >= 1.7)
+    assert "oracle: ≥ 300 trials/min on 1 worker" in capsys.readouterr().out
+
+
+def test_bench_trials_refuses_an_unknown_method(tmp_path, capsys):
+    out = tmp_path / "trials.json"
+    assert main(["bench", "trials", "--methods", "nope", "--out", str(out)]) == 1
+    assert "unknown method 'nope'" in capsys.readouterr().err and not out.exists()
