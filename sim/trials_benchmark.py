@@ -5,8 +5,9 @@ method; ≥ 1.7× from one worker to two).
 Each run is `run_grasp_trials` as the command runs it (hand-eye calibration, spawned workers
 each with its own renderer, the method's models from the zoo unless given), with no figures.
 The first finished trial carries each worker's renderer start and model loading, so the
-record gives the overall rate (trials / wall time) and the steady rate from the first
-finished trial to the last.
+record gives the overall rate (trials / wall time) and the steady rate: the workers × 60 s
+over the median trial time, what the workers sustain once started (the progress stamps
+cannot give it: results come back in trial order, in bursts behind a slow first trial).
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ from __future__ import annotations
 import time
 from typing import Any
 
+from semgrasp.core.errors import SemgraspError
 from semgrasp.core.parallel import LOCAL, Backend
 
 TARGET_TRIALS_PER_MINUTE = 300.0
@@ -30,10 +32,21 @@ def run_trials_benchmark(
     method_options: dict[str, Any] | None = None,
     backend: Backend = LOCAL,
 ) -> dict[str, Any]:
-    """Time the trials of each method with each worker count; `size` is (width, height)."""
+    """Time the trials of each method with each worker count; `size` is (width, height).
+    `method_options` (models) go to the methods that take them; each method's models default
+    to the zoo's."""
     from dataclasses import replace
 
+    from semgrasp.pipelines.methods import METHODS, build_method
     from semgrasp.sim.grasp_trials import GraspSettings, run_grasp_trials
+
+    for method in methods:
+        if method not in METHODS:
+            build_method(method)  # the error that names the known methods
+    for key in method_options or {}:
+        if not any(key in METHODS[method].needs for method in methods):
+            flag = "--" + key.replace("_", "-")
+            raise SemgraspError(f"{flag}: none of the methods {', '.join(methods)} uses it")
 
     settings = replace(GraspSettings(), size=size)
     runs = []
@@ -48,14 +61,16 @@ def run_trials_benchmark(
                 seed=seed,
                 workers=count,
                 backend=backend,
-                method_options=dict(method_options or {}),
+                method_options={
+                    key: value
+                    for key, value in (method_options or {}).items()
+                    if key in METHODS[method].needs
+                },
                 figure_trials=0,
                 progress=lambda done, total, stamps=finished: stamps.append(time.perf_counter()),
             )
             wall = time.perf_counter() - start
-            steady = None
-            if len(finished) > 1:
-                steady = 60 * (len(finished) - 1) / (finished[-1] - finished[0])
+            median = record["trial_s"]["median"]
             runs.append(
                 {
                     "method": method,
@@ -67,8 +82,8 @@ def run_trials_benchmark(
                     "trials_wall_s": round(record["wall_s"], 3),
                     "first_trial_s": round(finished[0] - start, 3) if finished else None,
                     "trials_per_minute": round(60 * trials / wall, 2),
-                    "steady_trials_per_minute": None if steady is None else round(steady, 2),
-                    "median_trial_s": record["trial_s"]["median"],
+                    "steady_trials_per_minute": round(count * 60 / median, 2) if median else None,
+                    "median_trial_s": median,
                     "median_method_s": record["detection_s"]["median"],
                 }
             )
@@ -86,7 +101,8 @@ def run_trials_benchmark(
         },
         "meets_targets": _met(runs),
         "notes": "wall_s: the whole call (calibration, workers' start, trials); trials_wall_s: "
-        "the trials alone as the sim record times them. A worker's first trial includes its "
+        "the trials alone as the sim record times them; steady_trials_per_minute: workers × "
+        "60 / median_trial_s. A worker's first trial includes its "
         "renderer start (on lavapipe mostly SAPIEN's BRDF lookup table, ~6 s) and its models' "
         "loading; a trial is mostly physics (settling the clutter, the gripper's motion).",
     }

@@ -99,11 +99,12 @@ def test_a_file_that_is_not_a_checkpoint(command, option, tmp_path, capsys, monk
     argv = _required(command, str(fake)) or command.name.split()
     if option not in argv:
         argv += [option, str(fake)]
-    if command.name == "sim grasp":  # a method that uses the model
+    if command.name in ("sim grasp", "bench trials"):  # a method that uses the model
         from semgrasp.pipelines.methods import METHODS
 
         name = option[2:].replace("-", "_")
-        argv += ["--method", next(m for m, spec in METHODS.items() if name in spec.needs)]
+        flag = "--method" if command.name == "sim grasp" else "--methods"
+        argv += [flag, next(m for m, spec in METHODS.items() if name in spec.needs)]
     err = _run_cleanly(argv, capsys, tmp_path)
     assert "model.pt" in err or "usage:" in err
 

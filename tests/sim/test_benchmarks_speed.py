@@ -55,3 +55,10 @@ def test_bench_trials_refuses_an_unknown_method(tmp_path, capsys):
     out = tmp_path / "trials.json"
     assert main(["bench", "trials", "--methods", "nope", "--out", str(out)]) == 1
     assert "unknown method 'nope'" in capsys.readouterr().err and not out.exists()
+
+
+def test_bench_trials_refuses_a_model_no_method_uses(tmp_path, capsys):
+    out = tmp_path / "trials.json"
+    args = ["bench", "trials", "--methods", "oracle", "--segmenter", "zoo:x", "--out", str(out)]
+    assert main(args) == 1
+    assert "--segmenter: none of the methods oracle uses it" in capsys.readouterr().err
