@@ -41,8 +41,10 @@ def test_grasp_across_the_narrow_side_succeeds(approach):
     result = execute_grasp([BOX], ON_TABLE, _trial(0.06, approach=approach))
     assert result.success
     assert result.rise > 0.09 and result.touches == (True, True) and not result.others_lifted
-    # The pads close onto the box's 4 cm.
-    assert result.opening == pytest.approx(0.04, abs=3e-3)
+    # The pads close onto the box's 4 cm; tilted, they may settle on its edges a few mm wider
+    # (0.0444 for the third approach on an AMD EPYC with AVX2: PhysX's contacts depend on the
+    # CPU's instruction set).
+    assert result.opening == pytest.approx(0.04, abs=5e-3)
 
 
 def test_opening_narrower_than_the_object_fails():
