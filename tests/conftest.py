@@ -50,3 +50,16 @@ def fuzz_settings(request: pytest.FixtureRequest) -> Any:
             HealthCheck.large_base_example,
         ],
     )
+
+
+@pytest.fixture(scope="module")
+def local_ray():
+    """The private Ray instance ``--backend ray`` starts without an address (this machine,
+    loopback only, its CPUs), for one test module, stopped at its end so that later tests see
+    a process without Ray's threads. A process connected to Ray must not fork."""
+    ray = pytest.importorskip("ray", reason="Ray is the cluster extra (make setup installs it)")
+    from semgrasp.core.ray_backend import connect
+
+    connect(None)
+    yield ray
+    ray.shutdown()

@@ -24,16 +24,6 @@ TIMING_KEYS = {"created", "workers", "seconds", "out", "table", "host", "figures
 TIMING_SUFFIXES = ("_s", "_ms", "_per_minute", "method_times")
 
 
-@pytest.fixture(scope="module")
-def local_ray():
-    ray = pytest.importorskip("ray", reason="Ray is the cluster extra (make setup installs it)")
-    from semgrasp.core.ray_backend import connect
-
-    connect(None)
-    yield ray
-    ray.shutdown()
-
-
 def without_timings(value: Any) -> Any:
     if isinstance(value, dict):
         return {

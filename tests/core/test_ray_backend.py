@@ -2,8 +2,8 @@
 as themselves, a dead worker reported, and clear errors where Ray is missing or unreachable.
 
 The Ray instance is the private one `--backend ray` starts without an address (this machine,
-loopback only, its 2 CPUs); it is stopped at the end of the module so that later tests see a
-process without Ray's threads.
+loopback only, its 2 CPUs: the `local_ray` fixture of tests/conftest.py), stopped at the end
+of the module.
 """
 
 from __future__ import annotations
@@ -17,16 +17,6 @@ from semgrasp.core.errors import SemgraspError
 from semgrasp.core.parallel import Backend, WorkerDied, parallel_map, resolve_workers
 
 RAY = Backend("ray")
-
-
-@pytest.fixture(scope="module")
-def local_ray():
-    ray = pytest.importorskip("ray", reason="Ray is the cluster extra (make setup installs it)")
-    from semgrasp.core.ray_backend import connect
-
-    connect(None)
-    yield ray
-    ray.shutdown()
 
 
 def test_results_come_back_in_item_order_as_from_local_workers(local_ray):
@@ -76,6 +66,10 @@ def test_a_worker_that_dies_is_reported_not_waited_for(local_ray):
         list(parallel_map(os._exit, [3, 4], workers=1, state={}, backend=RAY))
     # the instance still serves the next map
     assert list(parallel_map(abs, [-1], workers=1, state={}, backend=RAY)) == [1]
+
+
+def test_no_items_start_no_actor(local_ray):
+    assert list(parallel_map(abs, [], workers=2, state={}, backend=RAY)) == []
 
 
 def test_more_workers_than_cpus_start_only_as_many_as_can_run(local_ray):

@@ -59,7 +59,7 @@ def connect(address: str | None) -> Any:
                 _node_ip_address="127.0.0.1",
                 **options,
             )
-    except (ConnectionError, RuntimeError, ValueError, SystemExit) as error:
+    except (OSError, RuntimeError, ValueError, SystemExit) as error:  # ConnectionError too
         where = f"the Ray cluster at {address}" if address else "a local Ray instance"
         first = str(error).strip().splitlines()[0] if str(error).strip() else type(error).__name__
         if isinstance(error, SystemExit):  # Ray exits the process when it gives up
@@ -137,6 +137,8 @@ def ray_map(
     address: str | None,
 ) -> Iterator[Any]:
     """``function(item)`` for every item, in order, on `workers` Ray actors."""
+    if not items:
+        return iter(())
     ray = connect(address)
     from ray.util import ActorPool
 
