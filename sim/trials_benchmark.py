@@ -35,9 +35,7 @@ def run_trials_benchmark(
     """Time the trials of each method with each worker count; `size` is (width, height).
     `method_options` (models) go to the methods that take them; each method's models default
     to the zoo's."""
-    from dataclasses import replace
-
-    from semgrasp.pipelines.methods import METHODS, build_method
+    from semgrasp.pipelines.methods import METHODS, build_method, option_flag
     from semgrasp.sim.grasp_trials import GraspSettings, run_grasp_trials
 
     for method in methods:
@@ -45,10 +43,11 @@ def run_trials_benchmark(
             build_method(method)  # the error that names the known methods
     for key in method_options or {}:
         if not any(key in METHODS[method].needs for method in methods):
-            flag = "--" + key.replace("_", "-")
-            raise SemgraspError(f"{flag}: none of the methods {', '.join(methods)} uses it")
+            raise SemgraspError(
+                f"{option_flag(key)}: none of the methods {', '.join(methods)} uses it"
+            )
 
-    settings = replace(GraspSettings(), size=size)
+    settings = GraspSettings(size=size)
     runs = []
     for method in methods:
         for count in workers:

@@ -74,9 +74,11 @@ def worker_count(text: str) -> int | str:
 def add_backend_arguments(parser: argparse.ArgumentParser) -> None:
     """``--backend local|ray`` and ``--address``: where the workers run (docs/cluster.md);
     read them with `backend_of`."""
+    from semgrasp.core.parallel import BACKENDS
+
     parser.add_argument(
         "--backend",
-        choices=("local", "ray"),
+        choices=BACKENDS,
         default="local",
         help="where the workers run: local processes (default) or a Ray cluster (needs the "
         "cluster extra; the output folder must be on a file system every node mounts)",

@@ -73,14 +73,14 @@ def run(args: argparse.Namespace) -> int:
         )
     console = Console()
     console.print(table)
+    targets = result["targets"]
     for method, met in result["meets_targets"].items():
-        parts = [
-            f"≥ 300 trials/min on 1 worker {'met' if met.get('trials_per_minute') else 'not met'}"
-        ]
+        verdict = "met" if met.get("trials_per_minute") else "not met"
+        parts = [f"≥ {targets['trials_per_minute']:g} trials/min on 1 worker {verdict}"]
         if "speedup_1_to_2" in met:
             value = result["speedup"][method]
             verdict = "met" if met["speedup_1_to_2"] else "not met"
-            parts.append(f"1 → 2 workers {value:.2f}× (≥ 1.7 {verdict})")
+            parts.append(f"1 → 2 workers {value:.2f}× (≥ {targets['speedup_1_to_2']:g} {verdict})")
         console.print(f"{method}: " + "; ".join(parts), highlight=False)
     path = write_record(args.out, make_record("bench.trials", device=device_facts("cpu"), **result))
     console.print(f"record written to {path}")
