@@ -10,7 +10,7 @@ import pytest
 
 from semgrasp.core.errors import SemgraspError
 from semgrasp.datasets.convert import JOURNAL, convert
-from tests.helpers.labelme_folder import tree
+from tests.helpers.labelme_folder import journal_parts, tree
 
 SQUARE = [[10, 10], [30, 10], [30, 30], [10, 30]]
 
@@ -186,14 +186,14 @@ def test_kill_mid_run_then_resume_equals_an_uninterrupted_run(labelme_folder, tm
     parts = out / JOURNAL / "parts"
     deadline = time.monotonic() + 60
     while time.monotonic() < deadline:
-        if parts.is_dir() and len(list(parts.glob("*.json"))) >= 10:
+        if parts.is_dir() and len(journal_parts(parts)) >= 10:
             break
         if process.poll() is not None:
             break
         time.sleep(0.002)
     os.killpg(process.pid, signal.SIGKILL)
     process.wait()
-    done = len(list(parts.glob("*.json")))
+    done = len(journal_parts(parts))
     assert 10 <= done < 120, f"the kill came too late to test resuming ({done} done)"
     assert not (out / ("annotations.json" if to == "coco" else "class_names.txt")).exists()
     summary = convert(labelme_folder.root, out, from_format="labelme", to_format=to, **{then: True})

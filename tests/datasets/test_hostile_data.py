@@ -22,7 +22,7 @@ from semgrasp.datasets.coco import COCOReader
 from semgrasp.datasets.convert import convert
 from semgrasp.datasets.cornell import CornellReader
 from semgrasp.datasets.labelme import LabelMeReader
-from tests.helpers.labelme_folder import LabelMeFolder, tree
+from tests.helpers.labelme_folder import LabelMeFolder, journal_parts, tree
 
 SQUARE = [[10, 10], [30, 10], [30, 30], [10, 30]]
 
@@ -398,7 +398,7 @@ def test_a_dead_worker_is_one_line_at_the_command_line(labelme_folder, tmp_path)
     process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     parts = out / ".semgrasp-convert" / "parts"
     deadline = time.monotonic() + 60
-    while time.monotonic() < deadline and len(list(parts.glob("*.json"))) < 5:
+    while time.monotonic() < deadline and len(journal_parts(parts)) < 5:
         time.sleep(0.005)
     children = subprocess.run(
         ["pgrep", "-P", str(process.pid)], capture_output=True, text=True

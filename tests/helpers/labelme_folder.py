@@ -1,4 +1,5 @@
-"""Small LabelMe datasets written on the fly, and a folder's files as a dict."""
+"""Small LabelMe datasets written on the fly, a folder's files as a dict, and a conversion
+journal's finished parts."""
 
 from __future__ import annotations
 
@@ -21,6 +22,12 @@ def tree(root: Path) -> dict[str, bytes]:
         for p in sorted(root.rglob("*"))
         if p.is_file()
     }
+
+
+def journal_parts(parts: Path) -> list[Path]:
+    """The finished part files of a conversion journal's `parts` folder: a killed run can
+    leave a temporary ``.<stem>.tmp-*.json`` beside them, which is not a finished sample."""
+    return [p for p in parts.glob("*.json") if not p.name.startswith(".")]
 
 
 def jpeg_bytes(width: int = 64, height: int = 48, *, orientation: int | None = None) -> bytes:
