@@ -211,6 +211,7 @@ def warp_sample(
         stem=stem or sample.stem,
         image=warped_image,
         image_file=None,
+        image_data=None,
         image_size=size,
         depth=depth,
         semantic=semantic,

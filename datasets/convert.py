@@ -106,7 +106,7 @@ def _describe(error: BaseException) -> str:
 def contents_of(sample: Any) -> list[str]:
     """The `CONTENTS` a sample actually holds (in that order)."""
     held = {
-        "image": sample.image is not None or sample.image_file is not None,
+        "image": any(x is not None for x in (sample.image, sample.image_file, sample.image_data)),
         "depth": sample.depth is not None,
         "semantic": sample.semantic is not None and bool(sample.semantic.any()),
         "instances": bool(sample.instances),

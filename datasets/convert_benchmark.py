@@ -13,9 +13,11 @@ shared machine only ever add time); medians are recorded too. Targets: conversio
 
 The *default* run is what a user types: ``semgrasp convert --from labelme --to voc SRC DST``
 with no other option, as a fresh process (start-up, imports and ``--workers auto``
-included), timed from outside. labelme's own converter (GPL, not a dependency) is not run
-here: given its seconds on the same dataset (`labelme_s`), the record holds the ratio, whose
-target is ≥ 2.
+included), timed from outside. labelme's own converter is GPL and not a dependency: given its
+command (`labelme_command`, e.g. ``python labelme2voc.py`` from the labelme sources), it is run
+as an outside process in the same alternation (``CMD SRC DST --labels FILE --noobject
+--noviz``, the labels file written from the dataset's labels), or its seconds measured
+elsewhere are given (`labelme_s`); the record holds the ratio, whose target is ≥ 2.
 """
 
 from __future__ import annotations
@@ -93,6 +95,39 @@ def _baseline(source: Path, converted: Path, scratch: Path) -> float:
     return time.perf_counter() - started
 
 
+def _labels_file(source: Path, path: Path) -> Path:
+    """labelme2voc's labels file for `source`: ``__ignore__``, ``_background_``, the rest."""
+    labels: set[str] = set()
+    for json_file in source.glob("*.json"):
+        labels.update(s["label"] for s in json.loads(json_file.read_text("utf-8"))["shapes"])
+    rest = sorted(labels - {"__ignore__", "_background_"})
+    path.write_text("\n".join(["__ignore__", "_background_", *rest]) + "\n", encoding="utf-8")
+    return path
+
+
+def _labelme_process(command: list[str], source: Path, dest: Path, labels: Path) -> float:
+    """Seconds of labelme's converter run as `command` ``SRC DST --labels L --noobject
+    --noviz`` (an outside process: labelme is GPL and never imported)."""
+    import subprocess
+
+    from semgrasp.core.errors import SemgraspError
+
+    argv = [*command, str(source), str(dest), "--labels", str(labels), "--noobject", "--noviz"]
+    started = time.perf_counter()
+    try:
+        done = subprocess.run(argv, capture_output=True, text=True)
+    except OSError as error:
+        raise SemgraspError(f"cannot run labelme's converter {command[0]!r}: {error}") from None
+    seconds = time.perf_counter() - started
+    if done.returncode != 0:
+        tail = (done.stderr or done.stdout).strip().splitlines()[-1:] or ["no output"]
+        raise SemgraspError(
+            f"labelme's converter ({' '.join(command)}) failed with exit code "
+            f"{done.returncode}: {tail[0]}"
+        )
+    return seconds
+
+
 def _default_process(source: Path, dest: Path) -> float:
     """Seconds of a fresh ``semgrasp convert --from labelme --to voc SRC DST`` process."""
     import subprocess
@@ -112,9 +147,11 @@ def run_benchmark(
     repeats: int = 3,
     workers: tuple[int, ...] = (1, 2),
     labelme_s: float | None = None,
+    labelme_command: list[str] | None = None,
 ) -> dict[str, Any]:
     """Run the benchmark (see the module docstring); returns the record's fields.
-    `labelme_s`: seconds labelme's converter took on the same dataset, if measured."""
+    `labelme_s`: seconds labelme's converter took on the same dataset, if measured elsewhere;
+    `labelme_command`: the converter to run here instead (its argv before the arguments)."""
     from semgrasp.datasets.convert import convert
 
     load_before = os.getloadavg() if hasattr(os, "getloadavg") else None
@@ -125,6 +162,9 @@ def run_benchmark(
         timings: dict[str, list[float]] = {f"workers_{n}": [] for n in workers}
         timings["baseline"] = []
         timings["default_process"] = []
+        if labelme_command:
+            timings["labelme"] = []
+            labels = _labels_file(source, root / "labelme_labels.txt")
         skipped = 0
         for repeat in range(repeats):
             for n in workers:
@@ -136,6 +176,10 @@ def run_benchmark(
                 _baseline(source, root / f"voc_{workers[0]}_{repeat}", root / f"base_{repeat}")
             )
             timings["default_process"].append(_default_process(source, root / f"default_{repeat}"))
+            if labelme_command:
+                dest = root / f"labelme_{repeat}"
+                timings["labelme"].append(_labelme_process(labelme_command, source, dest, labels))
+                shutil.rmtree(dest, ignore_errors=True)
             for n in workers:
                 shutil.rmtree(root / f"voc_{n}_{repeat}")
             shutil.rmtree(root / f"base_{repeat}")
@@ -161,7 +205,11 @@ def run_benchmark(
             }
     results["target_cost_vs_baseline"] = TARGET_COST
     results["target_speedup"] = TARGET_SPEEDUP
+    if labelme_command:
+        labelme_s = best["labelme"]
+        results["vs_labelme_median"] = median["labelme"] / median["default_process"]
     results["labelme_s"] = labelme_s
+    results["labelme_command"] = labelme_command
     results["vs_labelme"] = None if labelme_s is None else labelme_s / best["default_process"]
     results["target_vs_labelme"] = TARGET_VS_LABELME
     results["meets_targets"] = bool(
@@ -177,7 +225,8 @@ def run_benchmark(
         "sources without EXIF rotation are copied byte for byte after a validating decode. "
         "default_process = a fresh `semgrasp convert --from labelme --to voc SRC DST` "
         "process, default options (--workers auto), timed from outside; vs_labelme = "
-        "labelme_s / its best (labelme_s: given with --labelme-seconds, measured by the user; "
-        "labelme is GPL and not run here)."
+        "labelme_s / its best (labelme_s: the best of labelme's converter run here as an "
+        "outside process, --labelme-converter, in the same alternation; or given with "
+        "--labelme-seconds, measured elsewhere)."
     )
     return results

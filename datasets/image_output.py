@@ -1,14 +1,16 @@
 """Writing a sample's image into an output dataset (JPEG), losslessly where possible.
 
-When the source is already a JPEG file whose EXIF orientation is the identity, its bytes are
-copied after a full decode that proves them sound: no generation loss, and readers that
-ignore EXIF (torchvision, OpenCV's defaults) see the same pixels the annotations refer to.
-Otherwise the pixels (EXIF orientation applied) are decoded and encoded as JPEG. Either way a
-corrupt or oversized image is refused instead of being copied silently.
+When the source is already a JPEG (a file, or the bytes a LabelMe file embeds) whose EXIF
+orientation is the identity, its bytes are copied after a decode that proves them sound: no
+generation loss, and readers that ignore EXIF (torchvision, OpenCV's defaults) see the same
+pixels the annotations refer to. Otherwise the pixels (EXIF orientation applied) are decoded
+and encoded as JPEG. Either way a corrupt or oversized image is refused instead of being
+copied silently.
 """
 
 from __future__ import annotations
 
+import io
 from pathlib import Path
 
 from semgrasp.core.atomic import atomic_write_bytes
@@ -19,8 +21,8 @@ from semgrasp.datasets.sample import Sample
 JPEG_QUALITY = 95
 
 
-def _copyable_jpeg(path: Path, max_pixels: int | None) -> bool:
-    """True when `path` is a sound JPEG with identity orientation within the pixel limit.
+def _copyable_jpeg(data: bytes, max_pixels: int | None) -> bool:
+    """True when `data` is a sound JPEG with identity orientation within the pixel limit.
 
     Anything else (another format, a rotation, an unreadable or oversized file) returns False
     and is left to the decoder, which reports it.
@@ -28,12 +30,15 @@ def _copyable_jpeg(path: Path, max_pixels: int | None) -> bool:
     from PIL import Image
 
     try:
-        with Image.open(path) as image:
+        with Image.open(io.BytesIO(data)) as image:
             if image.format != "JPEG" or int(image.getexif().get(0x0112, 1)) != 1:
                 return False
             if image.width * image.height > max_pixels_limit(max_pixels):
                 return False
-            image.load()  # the full decode: truncated or corrupt data raises here
+            # Decoded at 1/8 scale: libjpeg still reads every block's entropy-coded data (so
+            # truncated or corrupt data raises here) but skips most of the inverse DCT.
+            image.draft(image.mode, (max(1, image.width // 8), max(1, image.height // 8)))
+            image.load()
             return True
     except (OSError, ValueError, SyntaxError, DataError, Image.DecompressionBombError):
         return False
@@ -41,8 +46,14 @@ def _copyable_jpeg(path: Path, max_pixels: int | None) -> bool:
 
 def write_sample_image(sample: Sample, target: Path, *, max_pixels: int | None = None) -> None:
     """Write the sample's RGB image to `target` (a .jpg path) atomically."""
-    source = sample.image_file
-    if sample.image is None and source is not None and _copyable_jpeg(Path(source), max_pixels):
-        atomic_write_bytes(target, Path(source).read_bytes())
-        return
+    if sample.image is None and (sample.image_data is not None or sample.image_file is not None):
+        data = sample.image_data
+        if data is None:
+            try:
+                data = Path(sample.image_file).read_bytes()  # type: ignore[arg-type]
+            except OSError:
+                data = b""  # left to the decoder, which names the file and the reason
+        if _copyable_jpeg(data, max_pixels):
+            atomic_write_bytes(target, data)
+            return
     write_image(target, sample.load_image(max_pixels=max_pixels), quality=JPEG_QUALITY)

@@ -37,7 +37,7 @@ import numpy as np
 
 from semgrasp.core.atomic import atomic_write_json
 from semgrasp.core.errors import DataError
-from semgrasp.core.image_io import read_image, read_image_size
+from semgrasp.core.image_io import read_image_size
 from semgrasp.core.paths import resolve_data_path
 from semgrasp.datasets.coordinates import check_points, json_numbers
 from semgrasp.datasets.formats import (
@@ -148,25 +148,30 @@ def encode_mask_patch(patch: np.ndarray) -> str:
     return base64.b64encode(buffer.getvalue()).decode("ascii")
 
 
-def rasterise_shape(
+Window = tuple[slice, slice]
+"""Rows and columns of an image, as ``image[window]`` takes them."""
+
+
+def rasterise_region(
     shape_type: str, points: np.ndarray, size: tuple[int, int], patch: np.ndarray | None = None
-) -> np.ndarray:
-    """HxW bool mask of one shape, drawn as the labelme app draws it (see the module docstring).
+) -> tuple[Window, np.ndarray]:
+    """The pixels of one shape, drawn as the labelme app draws it (see the module docstring),
+    as ``(window, mask)``: the bool `mask` covers ``image[window]``, the shape's bounding box
+    within the image (an empty window when it covers no pixel).
 
     `points` are (N, 2) pixel coordinates ``(x, y)``; parts outside the image are cut off.
+    Region-sized masks keep the per-shape work in proportion to the shape, not the image.
     """
     from PIL import Image, ImageDraw
 
     height, width = size
     if shape_type == "mask":
-        mask = np.zeros((height, width), dtype=bool)
         x0, y0 = (int(round(v)) for v in points[0])
         ph, pw = patch.shape  # type: ignore[union-attr]
         top, left = max(y0, 0), max(x0, 0)
-        bottom, right = min(y0 + ph, height), min(x0 + pw, width)
-        if bottom > top and right > left:
-            mask[top:bottom, left:right] = patch[top - y0 : bottom - y0, left - x0 : right - x0]  # type: ignore[index]
-        return mask
+        bottom, right = max(min(y0 + ph, height), top), max(min(x0 + pw, width), left)
+        window = (slice(top, bottom), slice(left, right))
+        return window, patch[top - y0 : bottom - y0, left - x0 : right - x0]  # type: ignore[index]
     canvas = Image.new("L", (width, height), 0)
     draw = ImageDraw.Draw(canvas)
     xy = [(float(x), float(y)) for x, y in points]
@@ -185,7 +190,23 @@ def rasterise_shape(
         draw.ellipse([cx - r, cy - r, cx + r, cy + r], outline=1, fill=1)
     else:  # polygon, oriented_rectangle drawn as a region
         draw.polygon(xy, outline=1, fill=1)
-    return np.asarray(canvas, dtype=np.uint8) > 0
+    # The box of the drawn pixels (not of the points): exact whatever Pillow's rounding.
+    box = canvas.getbbox()
+    if box is None:
+        return (slice(0, 0), slice(0, 0)), np.zeros((0, 0), dtype=bool)
+    left, top, right, bottom = box
+    window = (slice(top, bottom), slice(left, right))
+    return window, np.asarray(canvas.crop(box), dtype=np.uint8) > 0
+
+
+def rasterise_shape(
+    shape_type: str, points: np.ndarray, size: tuple[int, int], patch: np.ndarray | None = None
+) -> np.ndarray:
+    """HxW bool mask of one shape (`rasterise_region` pasted into the whole image)."""
+    window, region = rasterise_region(shape_type, points, size, patch)
+    mask = np.zeros(size, dtype=bool)
+    mask[window] = region
+    return mask
 
 
 class LabelMeReader(Reader):
@@ -269,10 +290,10 @@ class LabelMeReader(Reader):
             except (binascii.Error, ValueError):
                 raise DataError(path, "imageData", "not valid base64") from None
             try:
-                image = read_image(raw, max_pixels=self.max_pixels, name=f"{path}: imageData")
+                size = read_image_size(raw, max_pixels=self.max_pixels)
             except DataError as error:
                 raise DataError(path, "imageData", error.reason) from None
-            return Sample(stem=stem, image=image, source=str(path))
+            return Sample(stem=stem, image_data=raw, image_size=size, source=str(path))
         reference = data.get("imagePath")
         if not isinstance(reference, str) or not reference.strip():
             raise DataError(path, "imagePath", "no image: imageData is null and imagePath is empty")
@@ -324,10 +345,11 @@ class LabelMeReader(Reader):
                 grasp_shapes.append((grasp_kind, shape, points))
                 continue
             class_id = self._class_id(label, path, where)
-            mask = self._region(shape, shape_type, points, sample, path, where)
-            if mask is None:
+            drawn = self._region(shape, shape_type, points, sample, path, where)
+            if drawn is None:
                 continue
-            sample.semantic[mask] = class_id
+            window, mask = drawn
+            sample.semantic[window][mask] = class_id
             group_id = shape.get("group_id")
             try:
                 key = (label, group_id) if group_id is not None else (None, index)
@@ -338,7 +360,7 @@ class LabelMeReader(Reader):
             # (so ids match its SegmentationObject PNGs) but paint no instance.
             number = numbers.setdefault(key, len(numbers) + 1)
             if class_id in (0, IGNORE_INDEX):
-                sample.instance_map[mask] = 0
+                sample.instance_map[window][mask] = 0
                 continue
             instance = by_key.get(key)
             if instance is None:
@@ -350,8 +372,8 @@ class LabelMeReader(Reader):
                 )
                 by_key[key] = instance
                 sample.instances.append(instance)
-            instance.mask |= mask
-            sample.instance_map[mask] = instance.instance_id
+            instance.mask[window] |= mask
+            sample.instance_map[window][mask] = instance.instance_id
         sample.meta["labelme"] = {
             key: value for key, value in data.items() if key not in ("shapes", "imageData")
         }
@@ -398,8 +420,9 @@ class LabelMeReader(Reader):
         sample: Sample,
         path: Path,
         where: str,
-    ) -> np.ndarray | None:
-        """The HxW mask of a region shape (None, with a warning, when it covers no pixel)."""
+    ) -> tuple[Window, np.ndarray] | None:
+        """``(window, mask)`` of a region shape (`rasterise_region`; None, with a warning, when
+        it covers no pixel)."""
         needed = _MIN_POINTS[shape_type]
         at_least = shape_type in ("polygon", "linestrip")
         if len(points) < needed or (not at_least and len(points) != needed):
@@ -431,13 +454,13 @@ class LabelMeReader(Reader):
         patch = None
         if shape_type == "mask":
             patch = decode_mask_patch(shape.get("mask"), path, where, height * width)
-        mask = rasterise_shape(shape_type, points, (height, width), patch)
+        window, mask = rasterise_region(shape_type, points, (height, width), patch)
         if not mask.any():
             sample.warnings.append(
                 DataWarning(str(path), where, "the shape covers no pixel", "degenerate")
             )
             return None
-        return mask
+        return window, mask
 
     @staticmethod
     def _check_polygon(points: np.ndarray, path: Path, where: str, warnings: list) -> None:
@@ -500,8 +523,8 @@ class LabelMeReader(Reader):
         candidates = same_label or candidates
         if not candidates:
             return None
-        area = rasterise_shape("polygon", points, sample.size)
-        overlaps = [int((sample.instances[i].mask & area).sum()) for i in candidates]
+        window, area = rasterise_region("polygon", points, sample.size)
+        overlaps = [int((sample.instances[i].mask[window] & area).sum()) for i in candidates]
         best = int(np.argmax(overlaps))
         if overlaps[best] == 0 and group_id is None:
             return None

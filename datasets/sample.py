@@ -90,8 +90,10 @@ class Sample:
     """One image and its annotations.
 
     `stem` names the sample uniquely within its dataset (the output file stem). `image` is
-    HxWx3 uint8 RGB, or None when only `image_file` is known (decoded on demand by
-    `load_image`). `image_size` is (height, width). `depth` is HxW float32 metres.
+    HxWx3 uint8 RGB, or None when only `image_file` or `image_data` (the encoded file's
+    bytes, as LabelMe embeds them) is known: decoded on demand by `load_image`, and copied
+    byte for byte by writers where they can (`semgrasp.datasets.image_output`).
+    `image_size` is (height, width). `depth` is HxW float32 metres.
     `semantic` is HxW uint8 with 0 = background and 255 = ignore. `grasps` holds grasps not
     tied to an instance (Cornell's per-image positives), `negative_grasps` the labelled
     negatives. `class_names[0]` is always ``_background_``. `source` is the file the sample
@@ -104,6 +106,7 @@ class Sample:
     stem: str
     image: np.ndarray | None = None
     image_file: Path | None = None
+    image_data: bytes | None = None
     image_size: tuple[int, int] | None = None
     depth: np.ndarray | None = None
     semantic: np.ndarray | None = None
@@ -131,11 +134,18 @@ class Sample:
         raise DataError(self.source, None, f"sample {self.stem!r} has no known image size")
 
     def load_image(self, *, max_pixels: int | None = None) -> np.ndarray:
-        """The RGB pixels, decoding `image_file` (with EXIF orientation) when needed."""
+        """The RGB pixels, decoding `image_data` or `image_file` (with EXIF orientation) when
+        needed."""
         if self.image is None:
-            if self.image_file is None:
+            if self.image_data is not None:
+                try:
+                    self.image = read_image(self.image_data, max_pixels=max_pixels)
+                except DataError as error:
+                    raise DataError(self.source, "imageData", error.reason) from None
+            elif self.image_file is None:
                 raise DataError(self.source, "image", f"sample {self.stem!r} has no image")
-            self.image = read_image(self.image_file, max_pixels=max_pixels)
+            else:
+                self.image = read_image(self.image_file, max_pixels=max_pixels)
         return self.image
 
     def all_grasps(self) -> np.ndarray:

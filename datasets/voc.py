@@ -25,6 +25,7 @@ maps hold 0 (not 255) on void pixels, as the labelme app writes them.
 
 from __future__ import annotations
 
+import zlib
 from pathlib import Path
 from typing import Any
 
@@ -84,10 +85,11 @@ def voc_colormap(count: int = 256) -> np.ndarray:
 _PALETTE = voc_colormap().flatten().tolist()
 
 
-# zlib level of the label PNGs: 3 encodes label maps about 3× faster than Pillow's default 6
-# for files about 40 % larger (120 LabelMe examples: 0.12 s vs 0.34 s, 654 kB vs 463 kB) —
-# the encoding was the largest cost of a conversion (docs/convert.md).
-LABEL_PNG_COMPRESSION = 3
+# zlib settings of the label PNGs. Label maps are long runs of one value: zlib's run-length
+# strategy (Z_RLE) encodes them faster and smaller than Pillow's default (level 6, default
+# strategy) or level 3 alone (the 240 label maps of `semgrasp bench convert`'s 120 LabelMe
+# images: 0.16 s / 415 kB vs 0.31 s / 432 kB and 0.26 s / 513 kB; docs/convert.md).
+LABEL_PNG_OPTIONS = {"compress_level": 3, "compress_type": zlib.Z_RLE}
 
 
 def write_palette_png(path: Path, label: np.ndarray) -> None:
@@ -97,7 +99,7 @@ def write_palette_png(path: Path, label: np.ndarray) -> None:
     image = Image.fromarray(np.ascontiguousarray(label, dtype=np.uint8), mode="P")
     image.putpalette(_PALETTE)
     with atomic_path(path) as temporary:
-        image.save(temporary, format="PNG", compress_level=LABEL_PNG_COMPRESSION)
+        image.save(temporary, format="PNG", **LABEL_PNG_OPTIONS)
 
 
 def read_label_png(path: Path, *, max_pixels: int | None = None) -> np.ndarray:

@@ -1,4 +1,5 @@
 import json
+import sys
 
 import pytest
 
@@ -85,6 +86,42 @@ def test_bench_convert_writes_a_record(shared_fixtures, tmp_path, capsys):
     assert data["vs_labelme"] == pytest.approx(2.0 / default)
     assert data["target_vs_labelme"] == 2.0
     assert "default options, whole process" in capsys.readouterr().out
+
+
+FAKE_LABELME2VOC = """
+import sys, time
+from pathlib import Path
+source, dest, flag, labels, *rest = sys.argv[1:]
+assert flag == "--labels" and rest == ["--noobject", "--noviz"], sys.argv
+names = Path(labels).read_text().split()
+if names[:2] != ["__ignore__", "_background_"] or names[2:] != sorted(names[2:]):
+    sys.exit("bad labels file: " + " ".join(names))
+Path(dest).mkdir()
+(Path(dest) / "n.txt").write_text(str(len(list(Path(source).glob("*.json")))))
+time.sleep(0.05)
+"""
+
+
+def test_bench_convert_runs_labelmes_converter_in_the_same_alternation(
+    shared_fixtures, tmp_path, capsys
+):
+    script = tmp_path / "labelme2voc.py"
+    script.write_text(FAKE_LABELME2VOC)
+    record = tmp_path / "bench.json"
+    argv = ["bench", "convert", "--fixtures", str(shared_fixtures), "--images", "8"]
+    argv += ["--repeats", "2", "--workers", "1", "--out", str(record)]
+    assert main([*argv, "--labelme-converter", f"{sys.executable} {script}"]) == 0
+    data = json.loads(record.read_text())
+    assert len(data["seconds"]["labelme"]) == 2 and data["labelme_command"][-1] == str(script)
+    assert data["labelme_s"] == min(data["seconds"]["labelme"]) >= 0.05
+    assert data["vs_labelme"] == pytest.approx(
+        data["labelme_s"] / data["best_seconds"]["default_process"]
+    )
+    assert "labelme" in capsys.readouterr().out
+    script.write_text("import sys; sys.exit('labelme: no such labels')")
+    assert main([*argv, "--labelme-converter", f"{sys.executable} {script}"]) == 1
+    err = capsys.readouterr().err
+    assert "labelme's converter" in err and "no such labels" in err and "Traceback" not in err
 
 
 def test_stats_counts_grasps_and_writes_files_only_under_out(tmp_path, capsys, monkeypatch):

@@ -8,14 +8,18 @@ import pytest
 from PIL import Image
 
 from semgrasp.core.errors import DataError
+from semgrasp.datasets.convert import convert
 from semgrasp.datasets.labelme import (
     LabelMeReader,
     LabelMeWriter,
+    decode_mask_patch,
     encode_mask_patch,
+    rasterise_region,
     rasterise_shape,
 )
 from semgrasp.datasets.sample import IGNORE_INDEX, Instance, Sample
 from semgrasp.grasps.geometry import to_corners
+from tests.helpers.labelme_folder import jpeg_bytes
 
 SQUARE = [[10, 10], [30, 10], [30, 30], [10, 30]]
 
@@ -48,7 +52,9 @@ def test_tutorial_with_embedded_image_data_matches_label_png(labelme_fixtures):
     names = (root / "expected" / "label_names.txt").read_text().split()
     assert reader.class_names() == names  # collected labels, sorted, as the example's order
     sample = reader.read(reader.items()[0])
-    assert sample.image is not None and sample.image.shape == (907, 1210, 3)
+    # The embedded JPEG is kept as its bytes (its header read for the size), decoded on demand.
+    assert sample.image is None and sample.size == (907, 1210)
+    assert sample.load_image().shape == (907, 1210, 3)
     expected = png(root / "expected" / "label.png")
     # fixtures/README.md: label.png was made by an older labelme; the current rasterisation
     # differs from it by 8 of its 1.1 M pixels. Allow exactly that, never more.
@@ -221,6 +227,41 @@ def test_corrupt_image_data(labelme_folder, payload):
     with pytest.raises(DataError) as info:
         LabelMeReader(labelme_folder.root).read("a.json")
     assert info.value.field == "imageData"
+
+
+def test_a_truncated_embedded_jpeg_is_named_when_its_pixels_are_needed(labelme_folder, tmp_path):
+    data = jpeg_bytes(64, 48)
+    labelme_folder.add("a", [labelme_folder.shape("cat", SQUARE)], image=data[:-300], embed=True)
+    labelme_folder.add("b", [labelme_folder.shape("cat", SQUARE)], image=data, embed=True)
+    sample = LabelMeReader(labelme_folder.root).read("a.json")  # the header is sound
+    with pytest.raises(DataError) as info:
+        sample.load_image()
+    assert info.value.field == "imageData" and "corrupt" in info.value.reason
+    summary = convert(labelme_folder.root, tmp_path / "voc", from_format="labelme", to_format="voc")
+    assert summary.converted == 1 and [s.item for s in summary.skipped] == ["a.json"]
+    assert "imageData" in summary.skipped[0].reason
+    # the sound one is copied byte for byte: no second JPEG generation
+    assert (tmp_path / "voc" / "JPEGImages" / "b.jpg").read_bytes() == data
+
+
+def test_regions_are_the_tight_box_of_the_drawn_pixels(labelme_fixtures):
+    path = labelme_fixtures / "primitives" / "primitives.json"
+    data = json.loads(path.read_text())
+    size = (data["imageHeight"], data["imageWidth"])
+    kinds = set()
+    for shape in data["shapes"]:
+        kind, points = shape["shape_type"], np.asarray(shape["points"], dtype=float)
+        patch = decode_mask_patch(shape["mask"], path, "mask") if kind == "mask" else None
+        window, region = rasterise_region(kind, points, size, patch)
+        full = rasterise_shape(kind, points, size, patch)
+        kinds.add(kind)
+        rows, cols = np.flatnonzero(full.any(axis=1)), np.flatnonzero(full.any(axis=0))
+        assert window == (slice(rows[0], rows[-1] + 1), slice(cols[0], cols[-1] + 1))
+        assert np.array_equal(full[window], region) and full.sum() == region.sum()
+    assert {"polygon", "rectangle", "circle", "line", "linestrip", "point"} <= kinds
+    outside = np.array([[-40.0, -40.0], [-20.0, -40.0], [-30.0, -20.0]])
+    window, region = rasterise_region("polygon", outside, size)
+    assert region.size == 0 and rasterise_shape("polygon", outside, size).sum() == 0
 
 
 def test_size_mismatch(labelme_folder):

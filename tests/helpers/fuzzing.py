@@ -788,9 +788,10 @@ def check_sample(sample: Any, root: Path, *, strict: bool = False) -> None:
     insane(all(isinstance(w, DataWarning) for w in sample.warnings), "warning not a DataWarning")
     if sample.image_file is not None:
         insane(_inside(sample.image_file, root), "image file outside the root", sample.image_file)
-    if sample.image is None and sample.image_file is not None:
+    encoded = sample.image_data if sample.image_data is not None else sample.image_file
+    if sample.image is None and encoded is not None:
         try:
-            size = read_image_size(sample.image_file)
+            size = read_image_size(encoded)
             pixels = sample.load_image()
         except refused:
             return

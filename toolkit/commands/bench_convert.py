@@ -17,12 +17,21 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--workers", type=int, nargs="+", default=[1, 2], help="worker counts (default 1 2)"
     )
-    parser.add_argument(
+    labelme = parser.add_mutually_exclusive_group()
+    labelme.add_argument(
+        "--labelme-converter",
+        metavar="CMD",
+        help="run labelme's own converter in the same alternation, as CMD SRC DST --labels FILE "
+        '--noobject --noviz (e.g. "python labelme/examples/semantic_segmentation/'
+        "labelme2voc.py\" from labelme's sources; an outside process, never imported): the "
+        "record gets the ratio",
+    )
+    labelme.add_argument(
         "--labelme-seconds",
         type=float,
         metavar="S",
-        help="seconds labelme's labelme2voc.py (--noobject --noviz) took on the same dataset "
-        "(make it with --images N; labelme is not run here): the record gets the ratio",
+        help="or the seconds labelme's labelme2voc.py (--noobject --noviz) took on the same "
+        "dataset, measured elsewhere (make it with --images N)",
     )
     parser.add_argument(
         "--out",
@@ -33,6 +42,8 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    import shlex
+
     from rich.console import Console
 
     from semgrasp.core.errors import SemgraspError
@@ -42,6 +53,9 @@ def run(args: argparse.Namespace) -> int:
     fixtures = Path(args.fixtures)
     if not (fixtures / "labelme").is_dir():
         raise SemgraspError(f"{fixtures} holds no labelme/ examples; pass --fixtures")
+    command = shlex.split(args.labelme_converter) if args.labelme_converter else None
+    if args.labelme_converter is not None and not command:
+        raise SemgraspError("--labelme-converter is empty; give the command that runs it")
     console = Console(soft_wrap=True)
     with console.status(f"converting {args.images} images {args.repeats} times…"):
         results = run_benchmark(
@@ -50,6 +64,7 @@ def run(args: argparse.Namespace) -> int:
             repeats=args.repeats,
             workers=tuple(args.workers),
             labelme_s=args.labelme_seconds,
+            labelme_command=command,
         )
     for key, rate in results["images_per_second"].items():
         console.print(
@@ -70,7 +85,8 @@ def run(args: argparse.Namespace) -> int:
     line = f"default options, whole process: {default:.2f} s"
     if results["vs_labelme"] is not None:
         line += (
-            f"; labelme {args.labelme_seconds:.2f} s = {results['vs_labelme']:.2f}× (target ≥ 2)"
+            f"; labelme {results['labelme_s']:.2f} s = {results['vs_labelme']:.2f}× "
+            f"(target ≥ {results['target_vs_labelme']:g})"
         )
     console.print(line)
     load = results["load_average_before"]
