@@ -134,7 +134,7 @@ def _default_process(source: Path, dest: Path) -> float:
     import sys
 
     code = "import sys; from semgrasp.cli import main; sys.exit(main(sys.argv[1:]))"
-    argv = ["convert", "--from", "labelme", "--to", "voc", str(source), str(dest), "--quiet"]
+    argv = ["convert", "--from", "labelme", "--to", "voc", str(source), str(dest)]
     started = time.perf_counter()
     subprocess.run([sys.executable, "-c", code, *argv], check=True, capture_output=True)
     return time.perf_counter() - started
