@@ -5,7 +5,6 @@ starts fast and `semgrasp --help` works even when an optional part is broken.
 """
 
 import importlib
-import importlib.abc
 import importlib.util
 import sys
 
@@ -60,11 +59,16 @@ MOVED = {
 }
 
 
-class _MovedModules(importlib.abc.MetaPathFinder, importlib.abc.Loader):
-    """Finds an old name of `MOVED` and puts the module of its new name in its place."""
+class _MovedModules:
+    """Finds an old name of `MOVED` and puts the module of its new name in its place (a
+    meta-path finder and loader by protocol: importing importlib.abc for its base classes
+    would cost every command ~15 ms of start-up)."""
 
     def find_spec(self, name, path=None, target=None):
         return importlib.util.spec_from_loader(name, self) if name in MOVED else None
+
+    def create_module(self, spec):
+        return None  # the default module object; exec_module replaces it
 
     def exec_module(self, module):
         # the import system returns what sys.modules holds under the name once this returns

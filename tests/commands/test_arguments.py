@@ -1,3 +1,6 @@
+import subprocess
+import sys
+
 import pytest
 
 from semgrasp.commands.arguments import parse_size
@@ -81,3 +84,17 @@ def test_scene_presets_are_named_alike():
 
     assert set(PRESET_NAMES) == set(PRESETS) == set(TRIAL_PRESETS) == set(GRASP_NAMES)
     assert [trial_layout("demo", i)[0] for i in range(3)] == ["dense", "discrete", "dense"]
+
+
+def test_no_progress_bar_and_no_rich_import_when_stderr_is_not_a_terminal():
+    """Logs get the summary line instead; rich (~50 ms to import) stays out of start-up."""
+    code = (
+        "import sys\n"
+        "from semgrasp.commands.arguments import progress_bar\n"
+        "with progress_bar('x') as progress:\n"
+        "    progress(1, 2)\n"
+        "print('rich' in sys.modules)\n"
+    )
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.strip() == "False" and done.stderr == ""

@@ -127,7 +127,12 @@ def batch_progress(loader: Any, label: str) -> Iterator[Any]:
 
 @contextlib.contextmanager
 def progress_bar(description: str, *, quiet: bool = False) -> Iterator[Callable[[int, int], None]]:
-    """A rich progress bar on stderr; yields ``progress(done, total)`` to call as work ends."""
+    """A rich progress bar on stderr when it is a terminal (the summary line that every
+    command prints says the same in logs); yields ``progress(done, total)`` to call as work
+    ends."""
+    if quiet or not sys.stderr.isatty():
+        yield lambda done, total: None  # and rich not imported: it is start-up time
+        return
     from rich.console import Console
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeRemainingColumn
 
@@ -137,12 +142,11 @@ def progress_bar(description: str, *, quiet: bool = False) -> Iterator[Callable[
         MofNCompleteColumn(),
         TimeRemainingColumn(),
         console=Console(stderr=True),
-        disable=quiet,
     )
     task = bar.add_task(description, total=None)
 
     def progress(done: int, total: int) -> None:
-        if not bar.live.is_started and not quiet:
+        if not bar.live.is_started:
             bar.start()
         bar.update(task, completed=done, total=total)
 
