@@ -13,6 +13,8 @@
   count, dtype and library versions go into the record.
 - Several candidates are timed **alternately** (one iteration each, in rotating order), so a
   change in machine load hits all of them alike; the ratio of medians is reported.
+- `fps_target`: the target of issue #20 (≥ 100 network FPS for the improved model at 512²,
+  batch 1) with its verdict, judged only on a GPU.
 """
 
 from __future__ import annotations
@@ -309,3 +311,27 @@ def benchmark(
         }
         result["ratio_of"] = f"{facts[0]['label']} FPS / {facts[1]['label']} FPS"
     return result
+
+
+TARGET_FPS = 100.0  # issue #20: improved DeepLabV3+, 512², batch 1, an H100-class GPU
+
+
+def fps_target(fields: dict[str, Any], device: str) -> dict[str, Any] | None:
+    """The FPS target for the improved model at 512², batch 1, on a GPU, with its verdict
+    (None where the run is not that case)."""
+    protocol = fields["protocol"]
+    if protocol["size"] != [512, 512] or protocol["batch"] != 1:
+        return None
+    improved = [f for f in fields["models"] if f["model"] == "improved_deeplabv3plus"]
+    if not improved:
+        return None
+    fps = improved[0]["timing"]["network"]["fps"]
+    on_gpu = device.startswith("cuda")
+    return {
+        "fps": TARGET_FPS,
+        "model": "improved_deeplabv3plus",
+        "applies_to": "512², batch 1, an H100-class GPU",
+        "measured_fps": fps,
+        "met": (fps >= TARGET_FPS) if on_gpu else None,
+        "note": None if on_gpu else "run on the CPU: the target is for a GPU",
+    }

@@ -189,20 +189,3 @@ def test_bench_model_gpu_speedups_run_and_are_recorded(tmp_path, flags, speedups
     assert {key: recorded[key] for key in speedups} == speedups
     assert record["models"][0]["timing"]["network"]["fps"] > 0
     assert record["target"] is None  # the FPS target is for 512², batch 1
-
-
-def test_the_fps_target_is_judged_on_a_gpu_only():
-    from semgrasp.commands.bench_model import fps_target
-
-    def fields(fps):
-        timing = {"network": {"fps": fps}}
-        models = [{"model": "improved_deeplabv3plus", "timing": timing}]
-        return {"protocol": {"size": [512, 512], "batch": 1}, "models": models}
-
-    assert fps_target(fields(150.0), "cuda")["met"] is True
-    assert fps_target(fields(90.0), "cuda:1")["met"] is False
-    on_cpu = fps_target(fields(3.0), "cpu")
-    assert on_cpu["met"] is None and "GPU" in on_cpu["note"] and on_cpu["measured_fps"] == 3.0
-    other = fields(150.0)
-    other["models"][0]["model"] = "deeplabv3plus"
-    assert fps_target(other, "cuda") is None

@@ -12,6 +12,7 @@ from semgrasp.eval.speed import (
     benchmark,
     count_flops,
     count_parameters,
+    fps_target,
     time_alternately,
 )
 
@@ -95,3 +96,18 @@ def test_benchmark_record_fields_and_ratio():
         fields["ratio"]["network"]
         == first["timing"]["network"]["fps"] / second["timing"]["network"]["fps"]
     )
+
+
+def test_the_fps_target_is_judged_on_a_gpu_only():
+    def fields(fps):
+        timing = {"network": {"fps": fps}}
+        models = [{"model": "improved_deeplabv3plus", "timing": timing}]
+        return {"protocol": {"size": [512, 512], "batch": 1}, "models": models}
+
+    assert fps_target(fields(150.0), "cuda")["met"] is True
+    assert fps_target(fields(90.0), "cuda:1")["met"] is False
+    on_cpu = fps_target(fields(3.0), "cpu")
+    assert on_cpu["met"] is None and "GPU" in on_cpu["note"] and on_cpu["measured_fps"] == 3.0
+    other = fields(150.0)
+    other["models"][0]["model"] = "deeplabv3plus"
+    assert fps_target(other, "cuda") is None

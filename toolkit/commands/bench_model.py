@@ -72,7 +72,7 @@ def execute(kind: str, specs: list, args: argparse.Namespace) -> dict[str, Any]:
     from semgrasp.commands.arguments import parse_size
     from semgrasp.core.errors import SemgraspError
     from semgrasp.core.records import make_record, write_record
-    from semgrasp.eval.speed import Speedups, benchmark
+    from semgrasp.eval.speed import Speedups, benchmark, fps_target
     from semgrasp.models.registry import list_models
     from semgrasp.training.distributed import pick_device
 
@@ -125,30 +125,6 @@ def execute(kind: str, specs: list, args: argparse.Namespace) -> dict[str, Any]:
     )
     print(f"record: {out}")
     return record
-
-
-TARGET_FPS = 100.0  # issue #20: improved DeepLabV3+, 512², batch 1, an H100-class GPU
-
-
-def fps_target(fields: dict[str, Any], device: str) -> dict[str, Any] | None:
-    """The FPS target for the improved model at 512², batch 1, on a GPU, with its verdict
-    (None where the run is not that case)."""
-    protocol = fields["protocol"]
-    if protocol["size"] != [512, 512] or protocol["batch"] != 1:
-        return None
-    improved = [f for f in fields["models"] if f["model"] == "improved_deeplabv3plus"]
-    if not improved:
-        return None
-    fps = improved[0]["timing"]["network"]["fps"]
-    on_gpu = device.startswith("cuda")
-    return {
-        "fps": TARGET_FPS,
-        "model": "improved_deeplabv3plus",
-        "applies_to": "512², batch 1, an H100-class GPU",
-        "measured_fps": fps,
-        "met": (fps >= TARGET_FPS) if on_gpu else None,
-        "note": None if on_gpu else "run on the CPU: the target is for a GPU",
-    }
 
 
 def run(args: argparse.Namespace) -> int:
