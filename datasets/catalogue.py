@@ -151,6 +151,14 @@ class Catalogue:
         """Class names in id order; id 0 is the background, so class i has id i + 1."""
         return [spec.name for spec in self.classes]
 
+    @property
+    def label_names(self) -> list[str]:
+        """The class list of label maps rendered from this catalogue: ``_background_`` (id 0),
+        then `class_names`."""
+        from semgrasp.datasets.sample import BACKGROUND
+
+        return [BACKGROUND, *self.class_names]
+
     def sample(self, class_index: int, rng: np.random.Generator) -> SampledObject:
         """Draw a concrete object of class `class_index` (0-based) from its distributions."""
         return sample_object(self.classes[class_index], class_index + 1, rng)

@@ -88,6 +88,7 @@ class ConvertSummary:
     lost: list[str] = field(default_factory=list)
     warning_counts: dict[str, int] = field(default_factory=dict)
     class_names: list[str] = field(default_factory=list)
+    labels_file: str | None = None
     files: list[str] = field(default_factory=list)
     workers: int = 1
     stopped: bool = False
@@ -276,6 +277,7 @@ def convert(
         total=len(items),
         lost=lost_information(from_format, to_format),
         class_names=list(class_names),
+        labels_file=None if getattr(reader, "labels", None) is None else str(reader.labels),
     )
     stem_of: dict[str, str] = {}  # the items that will be converted, and their stems
     first_item: dict[str, str] = {}

@@ -10,7 +10,9 @@ mask = a base64 PNG patch pasted at the rounded first corner, clipped to the ima
 ``points`` shapes cannot be rasterised and are refused.
 
 Labels: ``__ignore__`` paints 255, ``_background_`` paints 0, others their index in the
-labels file (or, without one, in the sorted list of labels found in the data). An instance is
+labels file: ``--labels FILE``, else the ``labels.txt`` in the folder (the file the writer
+puts there, so class ids survive a round trip), else none and the ids follow the sorted list
+of labels found in the data. An instance is
 a ``(label, group_id)`` pair; a null group_id makes every shape its own instance. Instance
 masks are the union of their shapes (unoccluded, as COCO wants); `Sample.instance_map` holds
 the visible instance per pixel in paint order (ignore and background shapes paint 0).
@@ -209,6 +211,9 @@ def rasterise_shape(
     return mask
 
 
+LABELS_FILE = "labels.txt"  # the class list beside the JSONs (written here, read when present)
+
+
 class LabelMeReader(Reader):
     """A folder of LabelMe JSON files (searched recursively; hidden folders skipped)."""
 
@@ -233,6 +238,12 @@ class LabelMeReader(Reader):
             parse_bool,
         ),
     )
+
+    def __init__(self, source: str | Path, **options: Any) -> None:
+        super().__init__(source, **options)
+        beside = self.source / LABELS_FILE
+        if self.labels is None and beside.is_file():  # the class list semgrasp writes
+            self.labels = self.confined(beside)
 
     def items(self) -> list[str]:
         if self.source.is_file():
@@ -652,6 +663,6 @@ class LabelMeWriter(Writer):
         return {"files": [image_path.name, json_path.name]}
 
     def finish(self, parts: list[tuple[str, dict[str, Any]]]) -> list[Path]:
-        target = self.dest / "labels.txt"
+        target = self.dest / LABELS_FILE
         write_labels_file(target, self.class_names)
         return [target]

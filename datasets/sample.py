@@ -8,9 +8,10 @@ it came from. Conventions (pixels, RGB, metres, label values, the grasp array) a
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -18,6 +19,9 @@ from semgrasp.core.errors import DataError
 from semgrasp.core.image_io import read_image
 from semgrasp.core.preprocessing import IGNORE_INDEX
 from semgrasp.grasps.geometry import grasp_array
+
+if TYPE_CHECKING:
+    from semgrasp.core.class_match import ClassMatch
 
 BACKGROUND = "_background_"
 IGNORE = "__ignore__"
@@ -152,6 +156,20 @@ class Sample:
         """Positive grasps of the whole image: per-image ones, then each instance's."""
         parts = [self.grasps, *(instance.grasps for instance in self.instances)]
         return np.concatenate([as_grasps(part) for part in parts], axis=0)
+
+    def relabeled(self, match: ClassMatch) -> Sample:
+        """This sample with its class ids moved into `match.expected`'s ids by name (label
+        map, instance classes, class names); itself when the lists are identical."""
+        if match.identical:
+            return self
+        instances = [
+            dataclasses.replace(instance, class_id=match.id(instance.class_id))
+            for instance in self.instances
+        ]
+        semantic = None if self.semantic is None else match.ids(self.semantic)
+        return dataclasses.replace(
+            self, semantic=semantic, instances=instances, class_names=list(match.expected)
+        )
 
     def numbered_instances(self) -> list[Instance]:
         """Instances with ids 1..K assigned in order where they are still 0."""

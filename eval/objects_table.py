@@ -11,10 +11,13 @@ task_grasp`: a grasp matching a rectangle of the target class).
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
+
+from semgrasp.core.class_match import ClassOrderNote
 
 
 def objects_table(
@@ -26,9 +29,15 @@ def objects_table(
 ) -> list[dict[str, Any]]:
     """Rows, by increasing object count (module docstring). `per_query` maps the task-grasp
     query ids ``"<stem>:<target>"`` to correct / not, for the method scored."""
+    from semgrasp.datasets.class_matching import match_source
     from semgrasp.datasets.sample import sample_boxes
     from semgrasp.eval.detection_metric import DetectionMetric
 
+    with warnings.catch_warnings():  # the command noted a class order when it loaded the model
+        warnings.simplefilter("ignore", ClassOrderNote)
+        source = match_source(
+            source, detector.classes, classes_from="the detector", source_from="the data"
+        )
     groups: dict[int, list[tuple[Any, np.ndarray, np.ndarray, Any]]] = {}
     for index in range(len(source)):
         sample = source[index]

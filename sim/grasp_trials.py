@@ -48,7 +48,7 @@ from typing import Any
 import numpy as np
 
 from semgrasp.core.parallel import LOCAL, Backend
-from semgrasp.pipelines.methods import METHODS, Method, build_method, zoo_options
+from semgrasp.pipelines.methods import METHODS, Method, ModelCache, build_method, zoo_options
 from semgrasp.sim.clutter_scene import TABLE_HALF_SIZE
 from semgrasp.sim.grasp_methods import observation_truth
 from semgrasp.sim.gripper import DEFAULT_GRIPPER, ParallelGripperSpec
@@ -315,6 +315,19 @@ def summarise(trials: list[dict[str, Any]]) -> dict[str, Any]:
 # -- a run -----------------------------------------------------------------------------------
 
 
+def scene_models(method_options: dict[str, Any], catalogue: str | None) -> ModelCache:
+    """A `ModelCache` that pairs every model with the classes the scenes are rendered with
+    (the catalogue's, `semgrasp.datasets.catalogue.Catalogue.label_names`) by name."""
+    from semgrasp.datasets.catalogue import load_catalogue
+
+    shipped = "the scenes' catalogue" + (f" {catalogue}" if catalogue else " (the shipped one)")
+    return ModelCache(
+        method_options.get("device", "cpu"),
+        classes=load_catalogue(catalogue).label_names,
+        classes_from=shipped,
+    )
+
+
 def _grasp_worker(index: int) -> dict[str, Any]:
     """One trial in a worker process: the method, robot and catalogue are made on first use."""
     from semgrasp.core.parallel import worker_state
@@ -377,7 +390,8 @@ def run_grasp_trials(
         build_method(method)  # raises the error that names the known methods
     method_options = dict(method_options or {})
     method_options.update(zoo_options(METHODS[method], method_options))  # named in the record
-    build_method(method, method_options)  # fail early, before workers start, on bad options
+    # fail early, before workers start, on bad options and on models of other classes
+    build_method(method, method_options, scene_models(method_options, catalogue))
     hand_eye, calibration = run_calibration(
         settings.size,
         settings.fovy_deg,

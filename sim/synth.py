@@ -37,7 +37,7 @@ from semgrasp.core.image_io import write_depth
 from semgrasp.core.ownership import output_folder
 from semgrasp.core.parallel import LOCAL, Backend, resolve_workers
 from semgrasp.datasets.catalogue import Catalogue, load_catalogue
-from semgrasp.datasets.sample import BACKGROUND, Instance, Sample, empty_grasps
+from semgrasp.datasets.sample import Instance, Sample, empty_grasps
 from semgrasp.datasets.visualise import sample_figure, save_figure
 from semgrasp.sim.camera_geometry import look_at, top_down
 
@@ -125,7 +125,7 @@ class SceneGenerator:
         self.preset, self.size, self.seed, self.catalogue = preset, size, seed, catalogue
         self.validate_grasps = validate_grasps
         self.renderer = ClutterRenderer(size[0], size[1], math.radians(preset.fovy_deg))
-        self.class_names = [BACKGROUND, *catalogue.class_names]
+        self.class_names = catalogue.label_names
 
     def scene(self, index: int) -> list[Sample]:
         from semgrasp.sim.clutter_scene import scene_objects, settled_scene
@@ -360,7 +360,7 @@ def _generate(
 
     start = time.perf_counter()
     catalogue_path = None if catalogue is None else str(catalogue)
-    class_names = [BACKGROUND, *load_catalogue(catalogue_path).class_names]
+    class_names = load_catalogue(catalogue_path).label_names
     writer_names = ("voc", "coco")
     writers = {
         name: writer_class(name)(

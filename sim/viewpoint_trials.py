@@ -32,11 +32,13 @@ from __future__ import annotations
 
 import math
 import time
+import warnings
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
+from semgrasp.core.class_match import ClassOrderNote
 from semgrasp.core.parallel import LOCAL, Backend
 from semgrasp.sim.robot import home_pose
 from semgrasp.sim.viewpoint import ViewpointMove, binarise, drop_small_regions, plan_move
@@ -230,11 +232,13 @@ def _viewpoint_worker(index: int) -> dict[str, Any]:
     settings: ViewpointSettings = state["settings"]
     if "catalogue" not in state:
         state["catalogue"] = load_catalogue(state["catalogue_path"])
-        state["segment"] = (
-            load_segmenter(state["segmenter"], state["segmenter_size"])
-            if state["segmenter"]
-            else None
-        )
+        with warnings.catch_warnings():  # the run noted a class order once, before the workers
+            warnings.simplefilter("ignore", ClassOrderNote)
+            state["segment"] = (
+                load_segmenter(state["segmenter"], state["segmenter_size"], state["catalogue_path"])
+                if state["segmenter"]
+                else None
+            )
     robot = worker_robot(
         settings.size, math.radians(settings.fovy_deg), DEFAULT_MOUNT, np.array(state["hand_eye"])
     )
@@ -249,12 +253,25 @@ def _viewpoint_worker(index: int) -> dict[str, Any]:
     )
 
 
-def load_segmenter(checkpoint: str, size: int | None = None):
-    """The `semgrasp.models.segmenter.Segmenter` of a segmentation checkpoint (CPU), at `size`
-    or its training size (`semgrasp.pipelines.task_grasp.load_segmenter`)."""
+def load_segmenter(checkpoint: str, size: int | None = None, catalogue: str | None = None):
+    """``segment(rgb) -> H×W class ids of the scenes`` of a segmentation checkpoint (CPU), at
+    `size` or its training size (`semgrasp.pipelines.task_grasp.load_segmenter`): its classes
+    are paired by name with those the scenes are rendered with (`catalogue`'s), its
+    predictions moved into the scenes' ids when the order differs; other classes are refused."""
+    from semgrasp.core.class_match import match_classes
+    from semgrasp.datasets.catalogue import load_catalogue
     from semgrasp.pipelines.task_grasp import load_segmenter as load
 
-    return load(checkpoint, size=size, option="--segmenter")[0]
+    segmenter, classes = load(checkpoint, size=size, option="--segmenter")
+    match = match_classes(
+        load_catalogue(catalogue).label_names,
+        classes,
+        expected_from="the scenes' catalogue" + (f" {catalogue}" if catalogue else ""),
+        found_from=f"--segmenter {checkpoint}",
+    )
+    if match.identical:
+        return segmenter
+    return lambda rgb: match.ids(segmenter(rgb))
 
 
 def run_viewpoint_trials(
@@ -287,7 +304,7 @@ def run_viewpoint_trials(
         calibration_method,
     )
     if segmenter:
-        load_segmenter(segmenter, segmenter_size)  # fail early on a bad checkpoint
+        load_segmenter(segmenter, segmenter_size, catalogue)  # fail early on a bad checkpoint
     indices = shard_indices(trials, shard)
     state = {
         "settings": settings,

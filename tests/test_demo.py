@@ -77,6 +77,16 @@ def test_tiny_demo_runs_end_to_end(tmp_path, capsys):
     # and training from scratch and fine-tuning from the zoo both ran
     finetuned = runs / "grconvnet-finetuned" / "config.yaml"
     assert "init: zoo:grconvnet" in finetuned.read_text()
+    # the conversions keep the class list (the zoo's order): COCO → LabelMe → VOC / COCO
+    from semgrasp.datasets.coco import COCOReader
+    from semgrasp.datasets.voc import VOCReader
+    from semgrasp.models.checkpoint import load_checkpoint
+
+    zoo = load_checkpoint("zoo:improved-deeplabv3plus")["classes"]
+    data = out / "data"
+    assert VOCReader(data / "demo").class_names() == zoo
+    assert VOCReader(data / "voc").class_names() == zoo
+    assert COCOReader(data / "coco").class_names() == zoo
 
 
 def test_dry_run_prints_commands_that_paste_into_a_shell(tmp_path, capsys):

@@ -9,9 +9,11 @@ names (``bench convert``) form groups.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import importlib
 import sys
-from collections.abc import Sequence
+import warnings
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 
 from semgrasp import __version__
@@ -155,6 +157,26 @@ def _find(argv: Sequence[str]) -> tuple[Command | None, list[str]]:
     return None, list(argv)
 
 
+@contextlib.contextmanager
+def _notes(name: str) -> Iterator[None]:
+    """Print the notes semgrasp raises as warnings (`semgrasp.core.class_match.ClassOrderNote`)
+    as one line each, ``semgrasp NAME: note: …``, every time; other warnings as before."""
+    from semgrasp.core.errors import ClassOrderNote
+
+    shown = warnings.showwarning
+
+    def show(message, category, filename, lineno, file=None, line=None):
+        if issubclass(category, ClassOrderNote):
+            print(f"semgrasp {name}: note: {message}", file=sys.stderr)
+        else:
+            shown(message, category, filename, lineno, file, line)
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("always", ClassOrderNote)
+        warnings.showwarning = show
+        yield
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     command, rest = _find(argv)
@@ -173,7 +195,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     module.configure(parser)
     args = parser.parse_args(rest)
     try:
-        return int(module.run(args) or 0)
+        with _notes(command.name):
+            return int(module.run(args) or 0)
     except SemgraspError as error:
         print(f"semgrasp {command.name}: error: {error}", file=sys.stderr)
         return 1

@@ -97,8 +97,11 @@ def demo_steps(out: Path, profile: DemoProfile, seed: int = 0) -> list[DemoStep]
     data, runs = out / "data", out / "runs"
     demo, labelme, bench = data / "demo", data / "labelme", data / "clutter-v1-test"
 
-    def phases(epochs: int) -> str:
-        return f"train.phases=[{{epochs: {epochs}, batch_size: {profile.batch_size}}}]"
+    def phases(epochs: int, freeze: str = "") -> str:
+        return (
+            f"train.phases=[{{epochs: {epochs}, batch_size: {profile.batch_size}, "
+            f"freeze: [{freeze}]}}]"
+        )
 
     def train(kind: str, name: str, *options: str) -> list[str]:
         return ["train", kind, "--data", str(demo), "--name", name, "--runs-dir", str(runs)] + [
@@ -142,8 +145,10 @@ def demo_steps(out: Path, profile: DemoProfile, seed: int = 0) -> list[DemoStep]
         ),
         DemoStep(
             "fine-tune the zoo's improved DeepLabV3+ on the demo data",
-            train("seg", "seg-finetuned", "--recipe", "quick", "--init")
-            + ["zoo:improved-deeplabv3plus", "data.size=160", phases(profile.finetune_epochs)],
+            # the finetune recipe (encoder frozen, a low learning rate) at the zoo's own size,
+            # which --init brings: the quick recipe's lr lowered the zoo's MIoU 0.52 → 0.38
+            train("seg", "seg-finetuned", "--recipe", "finetune", "--init")
+            + ["zoo:improved-deeplabv3plus", phases(profile.finetune_epochs, "encoder")],
         ),
         DemoStep(
             "train GR-ConvNet from scratch (short)",

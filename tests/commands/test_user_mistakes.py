@@ -113,10 +113,11 @@ def test_weights_of_another_shape_for_init_or_resume_name_the_first_tensor(
     seg = ["train", "seg", "--data", str(voc), "--runs-dir", str(runs), "--device", "cpu"]
     five = _seg_checkpoint(tmp_path / "five.pt", classes=5)
     expected = "the model expects (3, 16, 1, 1): the checkpoint was made for another model"
-    _fails_cleanly(
+    _fails_cleanly(  # classes are compared by name before any weight is loaded
         [*seg, "--name", "i", "--init", str(five), *TINY_SEG],
         capsys,
-        f"{five}: head.classifier.weight has shape (5, 16, 1, 1) in the file, {expected}",
+        f"the training data and --init {five} have different classes (3 and 5",
+        "add --new-head",
     )
     assert not (runs / "i").exists()
     assert main([*seg, "--name", "r", *TINY_SEG]) == 0
@@ -130,8 +131,8 @@ def test_weights_of_another_shape_for_init_or_resume_name_the_first_tensor(
         f"{last}: head.classifier.weight has shape (5, 16, 1, 1) in the file, {expected}",
     )
     grasp = ["train", "grasp", "--data", str(clutter), "--runs-dir", str(runs), "--device", "cpu"]
-    _fails_cleanly(  # the quick recipe's GR-ConvNet has 8 channels, the checkpoint's 4
-        [*grasp, "--name", "g", "--init", str(grasp_checkpoint)],
+    _fails_cleanly(  # the checkpoint's GR-ConvNet has 4 channels, the command line asks 8
+        [*grasp, "--name", "g", "--init", str(grasp_checkpoint), "model.options.channel_size=8"],
         capsys,
         f"{grasp_checkpoint}: encoder.0.0.weight has shape (4, 4, 9, 9) in the file, the model "
         "expects (8, 4, 9, 9)",
@@ -139,8 +140,7 @@ def test_weights_of_another_shape_for_init_or_resume_name_the_first_tensor(
     _fails_cleanly(
         [*grasp, "--name", "g", "--init", str(five)],
         capsys,
-        "does not fit the model: the file lacks",
-        "the checkpoint was made for another model",
+        f"--init {five}: a segmentation checkpoint; this command trains grasp models",
     )
 
 

@@ -160,6 +160,30 @@ def test_labels_collected_from_the_data_are_sorted(labelme_folder):
     assert reader.class_names() == ["_background_", "apple", "mango", "zebra"]
 
 
+def test_the_folders_labels_txt_sets_the_class_ids(labelme_folder, tmp_path):
+    labelme_folder.add(
+        "a", [labelme_folder.shape("zebra", SQUARE), labelme_folder.shape("apple", SQUARE)]
+    )
+    (labelme_folder.root / "labels.txt").write_text(
+        "__ignore__\n_background_\nzebra\napple\nunused\n"
+    )
+    reader = LabelMeReader(labelme_folder.root)
+    assert reader.labels == labelme_folder.root / "labels.txt"
+    assert reader.class_names() == ["_background_", "zebra", "apple", "unused"]
+    assert reader.read("a.json").semantic[20, 20] == 2  # apple, painted last
+    # --labels still wins over the folder's file
+    other = tmp_path / "other.txt"
+    other.write_text("apple\nzebra\n")
+    assert LabelMeReader(labelme_folder.root, labels=other).class_names()[1:] == ["apple", "zebra"]
+
+
+def test_a_label_missing_from_the_folders_labels_txt_names_that_file(labelme_folder):
+    labelme_folder.add("a", [labelme_folder.shape("mango", SQUARE)])
+    (labelme_folder.root / "labels.txt").write_text("apple\n")
+    with pytest.raises(DataError, match=r"label 'mango' is not in the labels file .*labels.txt"):
+        LabelMeReader(labelme_folder.root).read("a.json")
+
+
 def test_windows_separators_and_non_ascii_names(labelme_folder):
     sub = labelme_folder.root / "images"
     sub.mkdir()

@@ -83,17 +83,31 @@ def corners(sample: Sample) -> np.ndarray:
     return to_corners(sample.all_grasps())
 
 
-def write_clutter_folder(root, train: int = 6, val: int = 3, objects: int = 2):
-    """A folder laid out like `semgrasp synth` output (COCO + grasps, depth/, ImageSets)."""
+def write_clutter_folder(
+    root, train: int = 6, val: int = 3, objects: int = 2, classes: list[str] | None = None
+):
+    """A folder laid out like `semgrasp synth` output (COCO + grasps, depth/, ImageSets).
+    `classes`: the folder's class list (default `CLASSES`): a class of `CLASSES` it names keeps
+    its name at its position there; one it does not takes the name at its own position."""
     from pathlib import Path
 
     from semgrasp.core.image_io import write_depth
     from semgrasp.datasets.coco import COCOWriter
 
     root = Path(root)
-    writer = COCOWriter(root, list(CLASSES))
+    names = list(classes or CLASSES)
+    ids = np.array([names.index(n) if n in names else k for k, n in enumerate(CLASSES)], np.uint8)
+    writer = COCOWriter(root, names)
     writer.prepare()
     scenes = [make_scene(i, objects=objects) for i in range(train + val)]
+    for scene in scenes:
+        scene.class_names = list(names)
+        for instance in scene.instances:
+            instance.class_id = int(ids[instance.class_id])
+        if scene.semantic is not None:
+            scene.semantic = np.where(scene.semantic == 255, 255, ids[scene.semantic % 255]).astype(
+                np.uint8
+            )
     parts = [(scene.stem, writer.write(scene)) for scene in scenes]
     writer.finish(parts)
     (root / "depth").mkdir()

@@ -122,3 +122,18 @@ def _grown(mask, radius):
         for dx in range(-radius, radius + 1):
             out |= np.roll(np.roll(mask, dy, 0), dx, 1)
     return out
+
+
+def test_a_segmenter_beside_a_multitask_network_must_know_its_classes(tmp_path):
+    from semgrasp.core.class_match import ClassMismatch
+    from semgrasp.datasets.catalogue import load_catalogue
+    from semgrasp.datasets.shapes import SHAPE_CLASSES
+    from semgrasp.pipelines.task_grasp import GraspNet, TaskGraspPipeline, load_segmenter
+    from tests.helpers.class_lists import segmentation_checkpoint
+
+    rem = GraspNet.from_checkpoint("zoo:rem-multitask")
+    assert rem.classes == load_catalogue().label_names
+    segmenter, classes = load_segmenter(segmentation_checkpoint(tmp_path / "s.pt", SHAPE_CLASSES))
+    with pytest.raises(ClassMismatch, match=r"only the segmenter has 'disc', 'square'"):
+        TaskGraspPipeline(segmenter, rem, "none", class_names=classes)
+    assert TaskGraspPipeline(segmenter, rem, "none", class_names=rem.classes).grasp_net is rem

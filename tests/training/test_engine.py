@@ -277,3 +277,31 @@ def test_tensorboard_without_the_package_writes_nothing(tmp_path, monkeypatch):
     with pytest.raises(SemgraspError, match=r"pip install 'semgrasp\[tensorboard\]'"):
         Engine(config, task_for(config, train=4, val=1), tmp_path / "run").fit()
     assert not any(tmp_path.iterdir())
+
+
+def test_new_head_keeps_every_weight_but_the_class_layers(tmp_path):
+    from semgrasp.training.engine import class_layers, init_weights
+    from tests.helpers.class_lists import segmentation_checkpoint
+
+    config = segmentation_config("quick", TINY)
+    task = SegmentationTask(
+        config, train_source=[], class_names=["_background_", "cup", "mug", "plate"]
+    )
+    fresh = class_layers(task)
+    assert fresh and all(key.startswith("head.") for key in fresh)
+    path = segmentation_checkpoint(tmp_path / "seg.pt", SHAPE_CLASSES)  # 3 classes, not 4
+    checkpoint = load_checkpoint(path)
+    model = task.build_model()
+    new = {key: value.clone() for key, value in model.state_dict().items()}
+    facts = init_weights(model, checkpoint, str(path), fresh=fresh)
+    assert facts == {
+        "checkpoint": str(path),
+        "new_head": True,
+        "fresh": fresh,
+        "classes": SHAPE_CLASSES,
+    }
+    for key, value in model.state_dict().items():
+        kept = new[key] if key in fresh else checkpoint["state_dict"][key]
+        assert torch.equal(value, kept), key
+    with pytest.raises(SemgraspError, match="head.*has shape"):  # without a new head: refused
+        init_weights(task.build_model(), checkpoint, str(path))

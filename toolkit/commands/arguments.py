@@ -168,19 +168,103 @@ def training_config(args: Any, load: Callable[..., dict[str, Any]]) -> dict[str,
         config = load(saved=saved, overrides=args.overrides)
     else:
         config = load(args.recipe, args.overrides)
+        if getattr(args, "new_head", False) and not getattr(args, "init", None):
+            raise SemgraspError("--new-head needs --init CKPT (the checkpoint to start from)")
         if getattr(args, "init", None):
             config["train"]["init"] = str(args.init)
+            config["train"]["new_head"] = bool(getattr(args, "new_head", False))
+            for line in inherit_from_checkpoint(config, args):
+                print(f"note: {line}")
     if getattr(args, "tensorboard", False):
         config["train"]["tensorboard"] = True
     return config
 
 
+# The settings a fine-tuning run takes from its --init checkpoint: config key → how to read it
+# from the checkpoint. The network's input and view must be those its weights learned.
+INHERITED: dict[str, Callable[[Mapping[str, Any]], Any]] = {
+    "model.name": lambda checkpoint: checkpoint["builder"],
+    "model.options": lambda checkpoint: {
+        key: value
+        for key, value in (checkpoint.get("model_options") or {}).items()
+        if key not in ("backbone_weights", "input_channels")  # replaced / set by the data
+    },
+    "data.size": lambda checkpoint: checkpoint.get("input_size"),
+    **{
+        f"data.{key}": (lambda checkpoint, key=key: (checkpoint.get("grasp_view") or {}).get(key))
+        for key in (
+            "inputs",
+            "mask_mode",
+            "crop_size",
+            "depth_scale",
+            "legacy_gt_crop",
+            "width_scale",
+            "centre_on_mask",
+        )
+    },
+}
+
+
+def inherit_from_checkpoint(config: dict[str, Any], args: Any) -> list[str]:
+    """Set the `INHERITED` settings of `config` to those of the ``--init`` checkpoint, except
+    where the command line sets them (``KEY=VALUE`` overrides; ``--model``); returns one line
+    per value that differs from the recipe's. A checkpoint of another task is refused."""
+    from semgrasp.models.checkpoint import load_checkpoint
+    from semgrasp.models.registry import model_info
+
+    checkpoint = load_checkpoint(args.init)
+    wanted = model_info(checkpoint["builder"]).task
+    with contextlib.suppress(KeyError):  # an unknown recipe model is reported later
+        wanted = model_info(config["model"]["name"]).task
+    if checkpoint.get("task") != wanted:
+        raise SemgraspError(
+            f"--init {args.init}: a {checkpoint.get('task')} checkpoint; this command trains "
+            f"{wanted} models"
+        )
+    if getattr(args, "model", None) and args.model != checkpoint["builder"]:
+        raise SemgraspError(
+            f"--model {args.model}: --init {args.init} holds a {checkpoint['builder']} (its "
+            "weights fit no other model); leave --model out"
+        )
+    given = [str(text).split("=", 1)[0].strip() for text in args.overrides]
+    lines = []
+    for key, read in INHERITED.items():
+        value = read(checkpoint)
+        section, name = key.split(".")
+        if value is None or name not in config[section]:
+            continue
+        if key == "model.options":  # options set on the command line stay
+            value = {**value, **{k: config[section][name][k] for k in _given_under(key, given)}}
+        elif any(k == key or k.startswith(key + ".") for k in given):
+            continue
+        if config[section][name] != value:
+            lines.append(
+                f"{key}: {value!r} from --init {args.init} (the recipe has "
+                f"{config[section][name]!r}; set {key}=… to override)"
+            )
+            config[section][name] = value
+    return lines
+
+
+def _given_under(key: str, given: list[str]) -> list[str]:
+    """The sub-keys of `key` set on the command line (``model.options.backbone`` → backbone)."""
+    return [k[len(key) + 1 :].split(".")[0] for k in given if k.startswith(key + ".")]
+
+
 def add_init_option(parser: Any) -> None:
-    """``--init CKPT``: start training from a checkpoint's weights (``zoo:NAME`` too)."""
+    """``--init CKPT`` (start from a checkpoint's weights, ``zoo:NAME`` too) and
+    ``--new-head`` (its class layers start afresh for the data's classes)."""
     parser.add_argument(
         "--init",
         metavar="CKPT",
-        help="start from this checkpoint's weights, e.g. zoo:grconvnet (fine-tuning)",
+        help="start from this checkpoint's weights, e.g. zoo:grconvnet (fine-tuning); its "
+        "model, input size and view settings are kept unless set with KEY=VALUE",
+    )
+    parser.add_argument(
+        "--new-head",
+        action="store_true",
+        help="with --init: keep every weight but the class-dependent layers, which start "
+        "afresh for the data's classes (a lab's own classes)",
     )
 
 

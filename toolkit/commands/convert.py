@@ -186,15 +186,21 @@ def _first_of_each_kind(warnings: list[str], count: int) -> list[str]:
 
 
 def _class_id_notice(console: Any, args: argparse.Namespace, summary: Any) -> None:
-    """LabelMe has no class ids: without ``--labels`` they are the labels found, sorted."""
-    if args.from_format == "labelme" and not args.labels and args.to_format in ("voc", "coco"):
-        names = ", ".join(f"{i} {name}" for i, name in enumerate(summary.class_names[1:], 1))
-        console.print(
-            f"[yellow]note[/]: no --labels file, so class ids follow the labels in alphabetical "
-            f"order ({names or 'none found'}); pass --labels FILE (__ignore__, _background_, "
-            "then one class a line) to fix the ids, as labelme's own converter requires",
-            highlight=False,
-        )
+    """LabelMe has no class ids: they come from ``--labels``, else the folder's labels.txt,
+    else the labels found, sorted."""
+    if args.from_format != "labelme" or args.labels or args.to_format not in ("voc", "coco"):
+        return
+    if summary.labels_file:
+        console.print(f"classes: {summary.labels_file} (the folder's labels file)", highlight=False)
+        return
+    names = ", ".join(f"{i} {name}" for i, name in enumerate(summary.class_names[1:], 1))
+    console.print(
+        f"[yellow]note[/]: no --labels file and no labels.txt in the folder, so class ids "
+        f"follow the labels in alphabetical order ({names or 'none found'}); pass --labels "
+        "FILE (__ignore__, _background_, then one class a line) to fix the ids, as labelme's "
+        "own converter requires",
+        highlight=False,
+    )
 
 
 def run(args: argparse.Namespace) -> int:

@@ -40,14 +40,15 @@ def run(args: argparse.Namespace) -> int:
         raise SemgraspError("--score-threshold: between 0 and 1")
     detector = Detector.from_checkpoint(args.checkpoint, args.device)
     source = ClutterSource(args.data, args.split)
-    if source.class_names() != detector.classes:
-        raise SemgraspError(
-            f"{args.data}: classes {source.class_names()[1:]} differ from the detector's "
-            f"{detector.classes[1:]}"
-        )
     if not len(source):
         raise SemgraspError(f"{args.data}: split {args.split!r} has no images")
-    metric, seconds = score_detector(detector, source, score_threshold=args.score_threshold)
+    metric, seconds = score_detector(
+        detector,
+        source,
+        score_threshold=args.score_threshold,
+        model_from=f"the checkpoint {args.checkpoint}",
+        data_from=f"the data {args.data}",
+    )
     result = metric.compute()
     times = np.asarray(seconds) * 1000.0
     timing = {

@@ -52,12 +52,6 @@ def run(args: argparse.Namespace) -> int:
         )
     classes = list(checkpoint["classes"])
     source = VOCSource(args.data, args.split, max_pixels=args.max_pixels)
-    if len(source.class_names()) != len(classes):
-        raise DataError(
-            Path(args.data) / "class_names.txt",
-            None,
-            f"{len(source.class_names())} classes, but the checkpoint has {len(classes)}",
-        )
     size = int(chosen or checkpoint.get("input_size") or 512)
     device = pick_device(args.device)
     segmenter = Segmenter.from_model(model, size, device)
@@ -71,7 +65,13 @@ def run(args: argparse.Namespace) -> int:
             write_image(folder / f"{stem}_overlay.png", overlay(image, predicted))
 
     metric = score_segmenter(
-        segmenter, source, classes, max_pixels=args.max_pixels, on_prediction=saver
+        segmenter,
+        source,
+        classes,
+        max_pixels=args.max_pixels,
+        on_prediction=saver,
+        model_from=f"the checkpoint {checkpoint_path}",
+        data_from=f"the data {args.data}",
     )
     summary = metric.summary()
     out = Path(args.out) if args.out else record_dir(checkpoint_path) / f"eval-{args.split}.json"

@@ -159,7 +159,12 @@ def run(args: argparse.Namespace) -> int:
         setattr(args, option, value)
     if not args.grasp:
         raise SemgraspError("--grasp: give a GR-ConvNet checkpoint (the zoo has none)")
-    models = ModelCache(args.device, flags={"segmenter": "--seg", "grasp_net": "--grasp"})
+    models = ModelCache(
+        args.device,
+        flags={"segmenter": "--seg", "grasp_net": "--grasp"},
+        classes=source.class_names(),
+        classes_from=f"the data {args.data}",
+    )
     for flag, net, wanted in (
         ("--grasp", args.grasp, "blank"),
         ("--blank-grasp", args.blank_grasp, "blank"),
@@ -266,12 +271,10 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _same_classes(checkpoint: str, source) -> bool:
-    """Whether a model with classes (segmenter, detector, multi-task REM) knows the data's
-    classes; models without classes fit any data."""
+    """Whether a model with classes (segmenter, detector, multi-task REM) has the data's class
+    names, in any order (the models look targets up by name); models without classes fit any
+    data."""
     from semgrasp.models.checkpoint import load_checkpoint
 
     classes = list(load_checkpoint(checkpoint).get("classes") or [])
-    if not classes:
-        return True
-    names = list(source.class_names())
-    return classes == names or classes == names[1:]
+    return not classes or sorted(classes) == sorted(source.class_names())

@@ -14,7 +14,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--data", help="VOC segmentation folder (JPEGImages, SegmentationClass…)")
     parser.add_argument("--model", help="registered model name (default: the recipe's)")
     parser.add_argument(
-        "--recipe", default="quick", help="shipped recipe (quick, paper) or a YAML file"
+        "--recipe", default="quick", help="shipped recipe (quick, paper, finetune) or a YAML file"
     )
     parser.add_argument("--name", help="run name: runs/<name>/ (default: model and UTC time)")
     parser.add_argument("--runs-dir", default="runs", help="folder holding the runs")

@@ -22,6 +22,11 @@ class SemgraspError(Exception):
     """Base class of the errors semgrasp raises on purpose (shown without a traceback)."""
 
 
+class ClassOrderNote(UserWarning):
+    """Two class lists hold the same names in another order; ids were remapped by name
+    (`semgrasp.core.class_match`). The command line prints it as one ``note:`` line."""
+
+
 class DataError(SemgraspError):
     """Bad input data: names the file, the field inside it, and the reason.
 

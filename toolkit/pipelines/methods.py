@@ -76,11 +76,25 @@ def option_flag(name: str) -> str:
 
 class ModelCache:
     """Trained models loaded once per checkpoint and shared by every method built with the
-    cache (a command scoring ten methods of one GR-ConvNet loads it once)."""
+    cache (a command scoring ten methods of one GR-ConvNet loads it once).
 
-    def __init__(self, device: Any = "cpu", flags: dict[str, str] | None = None) -> None:
+    With `classes` (the class names of the data or scene the methods will see, named
+    `classes_from` in messages), every model that has classes (segmenter, detector, multi-task
+    REM) is paired with them by name when it loads (`semgrasp.core.class_match`): another order
+    is noted (targets are looked up by name in each model), another set is refused."""
+
+    def __init__(
+        self,
+        device: Any = "cpu",
+        flags: dict[str, str] | None = None,
+        *,
+        classes: Sequence[str] | None = None,
+        classes_from: str = "the data",
+    ) -> None:
         self.device = device
         self.flags = {need: option_flag(need) for need in ZOO_DEFAULTS} | dict(flags or {})
+        self.classes = None if classes is None else list(classes)
+        self.classes_from = classes_from
         self._loaded: dict[tuple[str, str], Any] = {}
 
     def _get(self, kind: str, path: str, load: Callable[[], Any]) -> Any:
@@ -89,23 +103,51 @@ class ModelCache:
             self._loaded[key] = load()
         return self._loaded[key]
 
+    def check_classes(self, model_classes: Sequence[str], need: str, path: str) -> None:
+        """Pair a model's classes (of the checkpoint `path` given for `need`) with the
+        cache's `classes` by name; models without classes fit any data."""
+        from semgrasp.core.class_match import match_classes
+
+        if self.classes is None or not model_classes:
+            return
+        match_classes(
+            model_classes,
+            self.classes,
+            expected_from=f"{self.flags.get(need, option_flag(need))} {path}",
+            found_from=self.classes_from,
+        )
+
     def grasp_net(self, path: str):
         from semgrasp.pipelines.task_grasp import GraspNet
 
-        return self._get("grasp", path, lambda: GraspNet.from_checkpoint(path, self.device))
+        def load():
+            net = GraspNet.from_checkpoint(path, self.device)
+            self.check_classes(net.classes, "grasp_net", path)
+            return net
+
+        return self._get("grasp", path, load)
 
     def segmenter(self, path: str):
         """``(Segmenter, class names)`` of a segmentation checkpoint (another task's is refused,
         naming the option that gave it: `flags`, e.g. ``{"segmenter": "--seg"}``)."""
         from semgrasp.pipelines.task_grasp import load_segmenter
 
-        option = self.flags["segmenter"]
-        return self._get("seg", path, lambda: load_segmenter(path, self.device, option=option))
+        def load():
+            loaded = load_segmenter(path, self.device, option=self.flags["segmenter"])
+            self.check_classes(loaded[1], "segmenter", path)
+            return loaded
+
+        return self._get("seg", path, load)
 
     def detector(self, path: str):
         from semgrasp.models.detector import Detector
 
-        return self._get("det", path, lambda: Detector.from_checkpoint(path, self.device))
+        def load():
+            detector = Detector.from_checkpoint(path, self.device)
+            self.check_classes(detector.classes, "detector", path)
+            return detector
+
+        return self._get("det", path, load)
 
 
 def zoo_options(spec: MethodSpec, options: dict[str, Any]) -> dict[str, str]:

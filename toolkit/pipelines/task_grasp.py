@@ -185,6 +185,15 @@ class TaskGraspPipeline:
                 f"the grasp network takes {grasp_net.view.inputs!r} inputs; mask_mode "
                 f"{mask_mode!r} needs {needed}"
             )
+        if class_names and grasp_net.classes:  # a segmenter beside a multi-task network
+            from semgrasp.core.class_match import match_classes
+
+            match_classes(
+                grasp_net.classes,
+                class_names,
+                expected_from="the grasp network",
+                found_from="the segmenter",
+            )
         self.segmenter = segmenter
         self.grasp_net = grasp_net
         self.mask_mode = mask_mode

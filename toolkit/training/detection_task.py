@@ -71,11 +71,21 @@ def detection_config(
     )
 
 
-def score_detector(detector: Any, source: Any, *, score_threshold: float = 0.5):
+def score_detector(
+    detector: Any,
+    source: Any,
+    *,
+    score_threshold: float = 0.5,
+    model_from: str = "the detector",
+    data_from: str = "the data",
+):
     """``(DetectionMetric, seconds per image)`` of `detector` (a `Detector`) over every image
-    of `source` (a `ClutterSource`), after one untimed warm-up image."""
+    of `source` (a `ClutterSource`), after one untimed warm-up image, in the detector's class
+    ids: the data's classes are matched by name (`semgrasp.datasets.class_matching`)."""
+    from semgrasp.datasets.class_matching import match_source
     from semgrasp.eval.detection_metric import DetectionMetric
 
+    source = match_source(source, detector.classes, classes_from=model_from, source_from=data_from)
     metric = DetectionMetric(len(source), detector.classes, score_threshold=score_threshold)
     detector(source[0].load_image())  # warm-up, not timed
     seconds = []
@@ -230,12 +240,12 @@ class DetectionTask:
     def size(self) -> int:
         return int(self.model_options()["size"])
 
-    def build_model(self) -> nn.Module:
+    def build_model(self, num_classes: int | None = None) -> nn.Module:
         from semgrasp.models import build_model
 
         return build_model(
             self.config["model"]["name"],
-            num_classes=len(self.class_names),
+            num_classes=len(self.class_names) if num_classes is None else num_classes,
             **self.model_options(),
         )
 

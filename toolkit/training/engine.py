@@ -32,7 +32,7 @@ import json
 import math
 import random
 import time
-from collections.abc import Callable, Iterable, Iterator, Mapping
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
@@ -72,6 +72,7 @@ TRAIN_DEFAULTS: dict[str, Any] = {
     "monitor": None,
     "monitor_mode": "max",
     "init": None,  # a checkpoint (or zoo:NAME) of the same model to start from: fine-tuning
+    "new_head": False,  # with init: the class-dependent layers start afresh for the data's classes
     "tensorboard": False,  # TensorBoard event files in runs/<name>/tensorboard/
     "tensorboard_images": 4,  # validation items shown as preview images each epoch (0: none)
 }
@@ -81,11 +82,23 @@ RECIPES = resources.files("semgrasp.training") / "recipes"
 
 
 class Task(Protocol):
-    """The task interface: everything the engine does not know about a model."""
+    """The task interface: everything the engine does not know about a model.
+
+    `class_names` are the classes the model is trained on (``[_background_, …]``; empty for a
+    model without classes), `train_source` / `val_source` the `Sample` sources behind the
+    datasets: when a checkpoint to start from lists the same classes in another order, the
+    engine sets `class_names` to the checkpoint's and wraps the sources so their samples carry
+    its ids (`semgrasp.datasets.class_matching.MatchedSource`)."""
 
     name: str
+    class_names: list[str]
+    train_source: Any
+    val_source: Any
 
-    def build_model(self) -> nn.Module: ...
+    def build_model(self, num_classes: int | None = None) -> nn.Module:
+        """The model for `class_names` (or for `num_classes` classes, to find its class
+        layers)."""
+        ...
 
     def train_dataset(self) -> Dataset: ...
 
@@ -285,9 +298,35 @@ class _Board:
         self.writer.close()
 
 
-def init_weights(model: nn.Module, checkpoint: str) -> None:
-    """Load `checkpoint`'s weights into `model` (fine-tuning); the shapes must agree."""
-    load_weights(model, load_checkpoint(checkpoint)["state_dict"], checkpoint)
+def class_layers(task: Task) -> list[str]:
+    """The state-dict keys of `task`'s model whose shapes follow the class count (its class
+    head): those of a model built for one class more that differ in shape."""
+    if not task.class_names:
+        return []
+    ours = task.build_model().state_dict()
+    wider = task.build_model(num_classes=len(task.class_names) + 1).state_dict()
+    return [key for key, tensor in ours.items() if tuple(wider[key].shape) != tuple(tensor.shape)]
+
+
+def init_weights(
+    model: nn.Module,
+    checkpoint: Mapping[str, Any],
+    path: str,
+    *,
+    fresh: Sequence[str] = (),
+) -> dict[str, Any]:
+    """Load `checkpoint`'s weights (read from `path`) into `model` (fine-tuning), except the
+    `fresh` keys, which keep the model's new initialisation; every other shape must agree.
+    Returns what the run's checkpoints record about it (``init``)."""
+    state = model.state_dict()
+    weights = {key: value for key, value in checkpoint["state_dict"].items() if key not in fresh}
+    load_weights(model, {**weights, **{key: state[key] for key in fresh}}, path)
+    return {
+        "checkpoint": str(path),
+        "new_head": bool(fresh),
+        "fresh": list(fresh),
+        "classes": list(checkpoint.get("classes") or []),
+    }
 
 
 class Engine:
@@ -318,6 +357,7 @@ class Engine:
         if self.dist.enabled:
             self.device = pick_device(str(self.train_config["device"]), self.dist.local_rank)
         self.amp = bool(self.train_config["amp"]) and self.device.type == "cuda"
+        self.init_facts: dict[str, Any] | None = None  # the checkpoints' ``init`` (fine-tuning)
 
     # ----------------------------------------------------------------------------------------
     def fit(self, *, resume: bool = False) -> dict[str, Any]:
@@ -344,14 +384,30 @@ class Engine:
                 "or another --name"
             )
         seed_everything(seed)
+        start = self.paths.last if resume else self.train_config.get("init")
+        checkpoint = None
+        if start:
+            checkpoint = load_checkpoint(start, map_location=self.device)
+        new_head = not resume and bool(self.train_config.get("new_head"))
+        if new_head and not start:
+            raise SemgraspError("--new-head needs --init CKPT (the checkpoint to start from)")
+        fresh = class_layers(self.task) if new_head else []
+        if new_head and not fresh:
+            raise SemgraspError(
+                f"--new-head: {self.config['model']['name']} has no class layers to start afresh"
+            )
+        if checkpoint is not None and not new_head:
+            self._pair_classes(checkpoint, start, resume)
+        seed_everything(seed)
         model = self.task.build_model().to(self.device)
         optimizer = _build_optimizer(model, self.train_config["optimizer"])
         scaler = torch.amp.GradScaler("cuda", enabled=self.amp)
         start_epoch, step, best = 0, 0, None
         if resume:
-            start_epoch, step, best = self._restore(model, optimizer, scaler)
-        elif self.train_config.get("init"):
-            init_weights(model, str(self.train_config["init"]))
+            start_epoch, step, best = self._restore(model, optimizer, scaler, checkpoint)
+            self.init_facts = checkpoint.get("init")
+        elif checkpoint is not None:
+            self.init_facts = init_weights(model, checkpoint, str(start), fresh=fresh)
 
         train_set = self.task.train_dataset()
         val_set = self.task.val_dataset()
@@ -429,10 +485,39 @@ class Engine:
             self.paths.config, yaml.safe_dump(_jsonable(self.config), sort_keys=False)
         )
 
+    def _pair_classes(self, checkpoint: Mapping[str, Any], start: Any, resume: bool) -> None:
+        """Pair the checkpoint's classes with the training data's by name
+        (`semgrasp.core.class_match`): another order trains in the checkpoint's ids (the
+        sources relabeled), another set is refused."""
+        from semgrasp.core.class_match import match_classes
+        from semgrasp.datasets.class_matching import MatchedSource
+
+        theirs = list(checkpoint.get("classes") or [])
+        ours = list(self.task.class_names or [])
+        if not theirs and not ours:
+            return
+        if resume:
+            what = f"the run's checkpoint {start}"
+            hint = "the run was trained on them; start a new run (--init CKPT --new-head)"
+        else:
+            what = f"--init {start}"
+            hint = "add --new-head to start the class layers afresh for the data's classes"
+        match = match_classes(
+            theirs, ours, expected_from=what, found_from="the training data", hint=hint
+        )
+        if not match.identical:
+            self.task.class_names = list(match.expected)
+            self.task.train_source = MatchedSource(self.task.train_source, match)
+            if self.task.val_source is not None:
+                self.task.val_source = MatchedSource(self.task.val_source, match)
+
     def _restore(
-        self, model: nn.Module, optimizer: torch.optim.Optimizer, scaler: torch.amp.GradScaler
+        self,
+        model: nn.Module,
+        optimizer: torch.optim.Optimizer,
+        scaler: torch.amp.GradScaler,
+        checkpoint: Mapping[str, Any],
     ) -> tuple[int, int, float | None]:
-        checkpoint = load_checkpoint(self.paths.last, map_location=self.device)
         load_weights(model, checkpoint["state_dict"], self.paths.last)
         if "optimizer" in checkpoint:
             try:
@@ -603,6 +688,7 @@ class Engine:
         if self.dist.is_main:
             fields = {
                 **self.task.checkpoint_fields(),
+                "init": self.init_facts,
                 "config": _jsonable(self.config),
                 "state_dict": model.state_dict(),
                 "metrics": _jsonable(line),

@@ -228,7 +228,7 @@ class GraspTask:
         name = config["model"]["name"]
         self.grasp_output = model_info(name).grasp_output
         self.options = {**config["model"]["options"], "input_channels": self.input_channels}
-        self.classes: list[str] = []
+        self.class_names: list[str] = []  # a multi-task detector's classes, else none
         self.anchor_grid = None
         loss = config.get("loss", "auto")
         if self.grasp_output in ANCHOR_OUTPUTS:
@@ -258,6 +258,7 @@ class GraspTask:
     def _resolve_anchors(self, defaults: Mapping[str, Any]) -> None:
         """Anchor sizes ("auto": from the training grasps) and, for the multi-task variant,
         the classes; then the `AnchorGrid` the data are encoded on."""
+        from semgrasp.datasets.class_matching import source_classes
         from semgrasp.grasps.grasp_anchors import anchor_sizes_from_grasps, grid_from_options
 
         if self.config["data"]["mask_mode"] != "none":
@@ -269,17 +270,17 @@ class GraspTask:
                 int(options["anchors"]),
             )
         if self.grasp_output == "class_anchors":
-            names = getattr(self.train_source, "class_names", None)
-            self.classes = list(names() if callable(names) else self.train_source[0].class_names)
-        self.anchor_grid = grid_from_options({**options, **self.options}, len(self.classes))
+            self.class_names = source_classes(self.train_source)
+        self.anchor_grid = grid_from_options({**options, **self.options}, len(self.class_names))
 
     def model_options(self) -> dict[str, Any]:
         return dict(self.options)
 
-    def build_model(self) -> nn.Module:
+    def build_model(self, num_classes: int | None = None) -> nn.Module:
         from semgrasp.models import build_model
 
-        classes = {"num_classes": len(self.classes)} if self.classes else {}
+        count = len(self.class_names) if num_classes is None else num_classes
+        classes = {"num_classes": count} if self.class_names else {}
         return build_model(self.config["model"]["name"], **classes, **self.model_options())
 
     def _dataset(self, source: Sequence[Any], train: bool):
@@ -357,7 +358,7 @@ class GraspTask:
             "task": self.name,
             "builder": self.config["model"]["name"],
             "model_options": self.model_options(),
-            "classes": list(self.classes),
+            "classes": list(self.class_names),
             "input_size": int(data["size"]),
             "grasp_view": {
                 key: data[key]

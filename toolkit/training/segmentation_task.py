@@ -66,13 +66,19 @@ def score_segmenter(
     *,
     max_pixels=None,
     on_prediction: Callable[[int, np.ndarray, np.ndarray], None] | None = None,
+    model_from: str = "the segmenter",
+    data_from: str = "the data",
 ):
-    """The `SegmentationMetric` of `segmenter` (a `Segmenter`) over every image of `source`
-    (a `VOCSource`), each scored at its label's own size; `on_prediction(index, image,
+    """The `SegmentationMetric` of `segmenter` (a `Segmenter` predicting `classes`) over every
+    image of `source` (a `VOCSource`), each scored at its label's own size, in `classes`' ids:
+    the data's classes are matched by name (`semgrasp.datasets.class_matching.match_source`;
+    `model_from` / `data_from` name the two in its messages); `on_prediction(index, image,
     label map)` sees every prediction (``eval seg --save-predictions``)."""
+    from semgrasp.datasets.class_matching import match_source
     from semgrasp.datasets.segmentation_dataset import SegmentationDataset
     from semgrasp.eval.segmentation_metric import SegmentationMetric
 
+    source = match_source(source, classes, classes_from=model_from, source_from=data_from)
     # The dataset only supplies the raw arrays here: scoring is at the label's own size.
     dataset = SegmentationDataset(source, size=segmenter.size, train=False, max_pixels=max_pixels)
     metric = SegmentationMetric(len(classes), class_names=classes)
@@ -133,11 +139,12 @@ class SegmentationTask:
             max_pixels=data["max_pixels"],
         )
 
-    def build_model(self) -> nn.Module:
+    def build_model(self, num_classes: int | None = None) -> nn.Module:
         from semgrasp.models import build_model
 
         model = self.config["model"]
-        return build_model(model["name"], num_classes=len(self.class_names), **model["options"])
+        count = len(self.class_names) if num_classes is None else num_classes
+        return build_model(model["name"], num_classes=count, **model["options"])
 
     def train_dataset(self):
         return self._dataset(self.train_source, train=True)
