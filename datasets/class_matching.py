@@ -33,6 +33,8 @@ class MatchedSource:
         return list(self.match.expected)
 
     def __getattr__(self, name: str) -> Any:
+        if name.startswith("__") or name in ("source", "match"):  # unpickling: not set yet
+            raise AttributeError(name)
         return getattr(self.source, name)
 
 

@@ -86,5 +86,11 @@ class OnnxModel:
         )
         self.input_name = self.session.get_inputs()[0].name
 
+    @property
+    def output_channels(self) -> int | None:
+        """The logits' channel count (classes) the file declares, None when it is symbolic."""
+        shape = self.session.get_outputs()[0].shape
+        return shape[1] if len(shape) > 1 and isinstance(shape[1], int) else None
+
     def __call__(self, image: np.ndarray) -> np.ndarray:
         return self.session.run(None, {self.input_name: np.ascontiguousarray(image, np.float32)})[0]

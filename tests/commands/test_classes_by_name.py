@@ -5,7 +5,9 @@ from __future__ import annotations
 
 import json
 
+import numpy as np
 import pytest
+from PIL import Image
 
 from semgrasp.cli import main
 from semgrasp.datasets.shapes import SHAPE_CLASSES
@@ -35,16 +37,31 @@ def folders(tmp_path_factory):
     }
 
 
-def _eval_seg(folders, data, out, capsys):
+def _eval_seg(folders, data, out, capsys, *extra):
     argv = ["eval", "seg", "--checkpoint", str(folders["checkpoint"]), "--data", str(data)]
-    code = main([*argv, "--out", str(out), "--device", "cpu"])
+    code = main([*argv, "--out", str(out), "--device", "cpu", *extra])
     return code, capsys.readouterr()
 
 
 def test_eval_seg_scores_reordered_classes_by_name(folders, tmp_path, capsys):
-    code, _ = _eval_seg(folders, folders["voc"], tmp_path / "a.json", capsys)
+    shown = {name: tmp_path / f"shown-{name}" for name in ("voc", "reordered")}
+    code, _ = _eval_seg(
+        folders,
+        folders["voc"],
+        tmp_path / "a.json",
+        capsys,
+        "--save-predictions",
+        str(shown["voc"]),
+    )
     assert code == 0
-    code, printed = _eval_seg(folders, folders["reordered"], tmp_path / "b.json", capsys)
+    code, printed = _eval_seg(
+        folders,
+        folders["reordered"],
+        tmp_path / "b.json",
+        capsys,
+        "--save-predictions",
+        str(shown["reordered"]),
+    )
     assert code == 0
     assert "note: the data" in printed.err and "matched by name" in printed.err
     same = json.loads((tmp_path / "a.json").read_text())
@@ -53,6 +70,11 @@ def test_eval_seg_scores_reordered_classes_by_name(folders, tmp_path, capsys):
         same["mpa"]
     )
     assert moved["per_class"] == same["per_class"]
+    # saved predictions are in each folder's own ids: the same classes, painted per its list
+    for saved in sorted(shown["voc"].glob("*[0-9].png")):
+        ours = np.array(Image.open(saved))
+        theirs = np.array(Image.open(shown["reordered"] / saved.name))
+        assert np.array_equal(np.array(REORDERED)[theirs], np.array(SHAPE_CLASSES)[ours])
 
 
 def test_eval_seg_refuses_other_classes_naming_them(folders, tmp_path, capsys):
@@ -82,7 +104,7 @@ def test_init_on_reordered_data_trains_in_the_checkpoints_ids(folders, tmp_path,
     printed = capsys.readouterr()
     assert "matched by name" in printed.err
     # the view follows the checkpoint (48 px) rather than the quick recipe's 96, said in a line
-    assert "data.size: 48 from --init" in printed.out and "the recipe has 96" in printed.out
+    assert "note: data.size: 48 from --init" in printed.err and "the recipe has 96" in printed.err
     saved = load_checkpoint(runs / "r" / "checkpoints" / "last.pt")
     assert saved["classes"] == SHAPE_CLASSES  # the names its weights learned, not the data's order
     assert saved["input_size"] == 48 and saved["model_options"] == TINY_SEGMENTER
@@ -100,8 +122,8 @@ def test_init_on_other_classes_is_refused_unless_new_head(folders, tmp_path, cap
     assert not (runs / "n").exists()
 
     assert _train_seg(folders["renamed"], runs, "n", *init, "--new-head", "data.size=64") == 0
-    out = capsys.readouterr().out
-    assert "data.size" not in out  # set on the command line: not the checkpoint's
+    err = capsys.readouterr().err
+    assert "data.size" not in err  # set on the command line: not the checkpoint's
     saved = load_checkpoint(runs / "n" / "checkpoints" / "last.pt")
     assert saved["classes"] == RENAMED and saved["input_size"] == 64
     assert saved["init"]["new_head"] is True and saved["init"]["classes"] == SHAPE_CLASSES
@@ -114,6 +136,34 @@ def test_init_on_other_classes_is_refused_unless_new_head(folders, tmp_path, cap
     assert main([*argv, "--resume"]) == 1
     err = capsys.readouterr().err
     assert "'mug'" in err and "start a new run" in err
+
+
+@pytest.mark.slow
+def test_options_given_on_the_command_line_win_over_the_checkpoints(folders, tmp_path, capsys):
+    options = "model.options={width_mult: 0.5, decoder_channels: 16, low_project_channels: 16}"
+    init = ["--init", str(folders["checkpoint"])]
+    assert _train_seg(folders["voc"], tmp_path, "o", *init, options) == 1  # the weights' shapes
+    err = capsys.readouterr().err
+    assert "has shape" in err and "model.options" not in err
+
+
+def test_onnx_of_other_classes_than_the_checkpoint_is_refused(folders, tmp_path, capsys):
+    onnx = tmp_path / "seg.onnx"
+    argv = [
+        "export",
+        "--checkpoint",
+        str(folders["checkpoint"]),
+        "--out",
+        str(onnx),
+        "--size",
+        "48",
+    ]
+    assert main(argv) == 0
+    four = segmentation_checkpoint(tmp_path / "four.pt", [*SHAPE_CLASSES, "star"])
+    image = str(next((folders["voc"] / "JPEGImages").iterdir()))
+    argv = ["predict", "seg", "--checkpoint", str(four), "--onnx", str(onnx), image]
+    assert main([*argv, "--out", str(tmp_path / "p")]) == 1
+    assert "predicts 3 classes, but --checkpoint" in capsys.readouterr().err
 
 
 def test_new_head_needs_init(folders, tmp_path, capsys):
@@ -205,4 +255,4 @@ def test_eval_task_grasp_pairs_the_segmenter_with_the_data_by_name(tmp_path, cap
     argv = ["eval", "task-grasp", "--data", str(other), "--grasp", str(grasp), "--seg", str(seg)]
     assert main([*argv, "--out", str(tmp_path / "o.json")]) == 1
     err = capsys.readouterr().err
-    assert "--seg" in err and "'mug'" in err and "'block'" in err
+    assert f"only the segmenter {seg} has 'block'" in err and "'mug'" in err

@@ -84,3 +84,23 @@ def test_coco_to_labelme_to_voc_to_coco_keeps_ids_and_names(sources, tmp_path):
     voc_labels = {item: VOCReader(voc).read(item).semantic for item in VOCReader(voc).items()}
     for item in VOCReader(sources["voc"]).items():
         assert np.array_equal(voc_labels[item], VOCReader(sources["voc"]).read(item).semantic)
+
+
+def test_a_matched_source_pickles_for_data_loader_workers():
+    import pickle
+    import warnings
+
+    from semgrasp.core.class_match import ClassOrderNote, match_classes
+    from semgrasp.datasets.class_matching import MatchedSource
+
+    samples = make_shapes(2, 32, seed=1)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ClassOrderNote)
+        match = match_classes(["_background_", "square", "disc"], samples[0].class_names,
+                              expected_from="m", found_from="d")  # fmt: skip
+    source = pickle.loads(pickle.dumps(MatchedSource(samples, match)))
+    assert len(source) == 2 and source.class_names() == ["_background_", "square", "disc"]
+    assert np.array_equal(source[0].semantic, match.ids(samples[0].semantic))
+    assert (
+        match.inverse().ids(match.ids(samples[0].semantic)).tolist() == samples[0].semantic.tolist()
+    )

@@ -174,7 +174,8 @@ def training_config(args: Any, load: Callable[..., dict[str, Any]]) -> dict[str,
             config["train"]["init"] = str(args.init)
             config["train"]["new_head"] = bool(getattr(args, "new_head", False))
             for line in inherit_from_checkpoint(config, args):
-                print(f"note: {line}")
+                if os.environ.get("RANK", "0") == "0":  # once under torchrun
+                    print(f"note: {line}", file=sys.stderr)
     if getattr(args, "tensorboard", False):
         config["train"]["tensorboard"] = True
     return config
@@ -205,6 +206,13 @@ INHERITED: dict[str, Callable[[Mapping[str, Any]], Any]] = {
 }
 
 
+# The train flags that set an `INHERITED` key (they win over the checkpoint, as overrides do).
+FLAG_KEYS = {
+    "mask_mode": ("data.mask_mode", "data.inputs"),
+    "legacy_gt_crop": ("data.legacy_gt_crop",),
+}
+
+
 def inherit_from_checkpoint(config: dict[str, Any], args: Any) -> list[str]:
     """Set the `INHERITED` settings of `config` to those of the ``--init`` checkpoint, except
     where the command line sets them (``KEY=VALUE`` overrides; ``--model``); returns one line
@@ -227,15 +235,18 @@ def inherit_from_checkpoint(config: dict[str, Any], args: Any) -> list[str]:
             "weights fit no other model); leave --model out"
         )
     given = [str(text).split("=", 1)[0].strip() for text in args.overrides]
+    given += [key for flag, keys in FLAG_KEYS.items() if getattr(args, flag, None) for key in keys]
     lines = []
     for key, read in INHERITED.items():
         value = read(checkpoint)
         section, name = key.split(".")
         if value is None or name not in config[section]:
             continue
+        if key in given:
+            continue
         if key == "model.options":  # options set on the command line stay
             value = {**value, **{k: config[section][name][k] for k in _given_under(key, given)}}
-        elif any(k == key or k.startswith(key + ".") for k in given):
+        elif any(k.startswith(key + ".") for k in given):
             continue
         if config[section][name] != value:
             lines.append(

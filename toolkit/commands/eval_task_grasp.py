@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import warnings
 from pathlib import Path
 
 
@@ -272,9 +273,18 @@ def run(args: argparse.Namespace) -> int:
 
 def _same_classes(checkpoint: str, source) -> bool:
     """Whether a model with classes (segmenter, detector, multi-task REM) has the data's class
-    names, in any order (the models look targets up by name); models without classes fit any
-    data."""
+    names, in any order (`semgrasp.core.class_match`: the models look targets up by name; the
+    order is noted when the model loads); models without classes fit any data."""
+    from semgrasp.core.class_match import ClassMismatch, ClassOrderNote, match_classes
     from semgrasp.models.checkpoint import load_checkpoint
 
     classes = list(load_checkpoint(checkpoint).get("classes") or [])
-    return not classes or sorted(classes) == sorted(source.class_names())
+    if not classes:
+        return True
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ClassOrderNote)
+        try:
+            match_classes(classes, source.class_names(), expected_from="", found_from="")
+        except ClassMismatch:
+            return False
+    return True

@@ -40,7 +40,17 @@ def run(args: argparse.Namespace) -> int:
 
         checkpoint = load_checkpoint(args.checkpoint)
         size = int(chosen or checkpoint.get("input_size") or 512)
-        segmenter = Segmenter(OnnxModel(args.onnx), size)
+        exported = OnnxModel(args.onnx)
+        outputs = exported.output_channels
+        if outputs is not None and outputs != len(checkpoint.get("classes") or []):
+            raise DataError(
+                args.onnx,
+                None,
+                f"predicts {outputs} classes, but --checkpoint {args.checkpoint} (whose class "
+                f"names label them) lists {len(checkpoint.get('classes') or [])}: export the "
+                "ONNX file from that checkpoint",
+            )
+        segmenter = Segmenter(exported, size)
     else:
         model, checkpoint = model_from_checkpoint(
             args.checkpoint, task="segmentation", option="--checkpoint"

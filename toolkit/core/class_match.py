@@ -60,6 +60,15 @@ class ClassMatch:
         """One class id of `found` in `expected`'s ids."""
         return int(value) if self.lut is None else int(self.lut[int(value)])
 
+    def inverse(self) -> ClassMatch:
+        """The match the other way: ids of `expected` into `found`'s."""
+        if self.lut is None:
+            return ClassMatch(self.found, self.expected)
+        lut = np.full(256, VOID, np.uint8)
+        for index, name in enumerate(self.expected):
+            lut[index] = self.found.index(name)
+        return ClassMatch(self.found, self.expected, lut)
+
 
 def _listed(names: Sequence[str]) -> str:
     shown = ", ".join(repr(name) for name in names[:_SHOWN])

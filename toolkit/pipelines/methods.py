@@ -61,6 +61,9 @@ ZOO_DEFAULTS = {
     "detector": "ssdlite",
 }
 
+# how messages name the model given for a need
+NEED_NAMES = {"segmenter": "segmenter", "grasp_net": "grasp network", "detector": "detector"}
+
 METHODS: dict[str, MethodSpec] = {}
 
 
@@ -113,7 +116,7 @@ class ModelCache:
         match_classes(
             model_classes,
             self.classes,
-            expected_from=f"{self.flags.get(need, option_flag(need))} {path}",
+            expected_from=f"the {NEED_NAMES.get(need, need)} {path}",
             found_from=self.classes_from,
         )
 

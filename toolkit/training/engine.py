@@ -386,8 +386,8 @@ class Engine:
         seed_everything(seed)
         start = self.paths.last if resume else self.train_config.get("init")
         checkpoint = None
-        if start:
-            checkpoint = load_checkpoint(start, map_location=self.device)
+        if start:  # on the CPU: the weights are copied into the model, then it is dropped
+            checkpoint = load_checkpoint(start, map_location="cpu")
         new_head = not resume and bool(self.train_config.get("new_head"))
         if new_head and not start:
             raise SemgraspError("--new-head needs --init CKPT (the checkpoint to start from)")
@@ -408,6 +408,7 @@ class Engine:
             self.init_facts = checkpoint.get("init")
         elif checkpoint is not None:
             self.init_facts = init_weights(model, checkpoint, str(start), fresh=fresh)
+        del checkpoint
 
         train_set = self.task.train_dataset()
         val_set = self.task.val_dataset()

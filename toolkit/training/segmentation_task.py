@@ -73,12 +73,15 @@ def score_segmenter(
     image of `source` (a `VOCSource`), each scored at its label's own size, in `classes`' ids:
     the data's classes are matched by name (`semgrasp.datasets.class_matching.match_source`;
     `model_from` / `data_from` name the two in its messages); `on_prediction(index, image,
-    label map)` sees every prediction (``eval seg --save-predictions``)."""
+    label map)` sees every prediction, in the data's own ids (``eval seg
+    --save-predictions``: the files then match the data's label maps)."""
+    from semgrasp.core.class_match import ClassMatch
     from semgrasp.datasets.class_matching import match_source
     from semgrasp.datasets.segmentation_dataset import SegmentationDataset
     from semgrasp.eval.segmentation_metric import SegmentationMetric
 
     source = match_source(source, classes, classes_from=model_from, source_from=data_from)
+    back = getattr(source, "match", ClassMatch((), ())).inverse()  # model ids → the data's
     # The dataset only supplies the raw arrays here: scoring is at the label's own size.
     dataset = SegmentationDataset(source, size=segmenter.size, train=False, max_pixels=max_pixels)
     metric = SegmentationMetric(len(classes), class_names=classes)
@@ -87,7 +90,7 @@ def score_segmenter(
         predicted = segmenter(image)
         metric.update(predicted, label)
         if on_prediction is not None:
-            on_prediction(index, image, predicted)
+            on_prediction(index, image, back.ids(predicted))
     return metric
 
 
