@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import os
 from collections.abc import Sequence
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -39,21 +39,43 @@ class BenchmarkSplit:
 
 
 @dataclass(frozen=True)
+class TrialSet:
+    """A stored set of grasp-trial scenes (`semgrasp.sim.grasp_scenes`): `file` relative to
+    the benchmarks folder, and its `sha256`."""
+
+    file: str
+    sha256: str
+
+    def path(self) -> Path:
+        return BENCHMARKS_DIR / self.file
+
+
+@dataclass(frozen=True)
 class Benchmark:
+    """A benchmark definition. `validate_grasps`: every label is executed as a trial would
+    and kept only if it succeeds (`semgrasp.sim.grasp_validation`); `trials`: its grasp
+    trials' stored scenes by name (``sim grasp --scenes NAME:SET``)."""
+
     name: str
     version: int
     seed: int
     preset: Preset
     splits: dict[str, BenchmarkSplit]
+    validate_grasps: bool = False
+    trials: dict[str, TrialSet] = field(default_factory=dict)
 
     def to_json(self) -> dict[str, Any]:
-        return {
+        out = {
             "name": self.name,
             "version": self.version,
             "seed": self.seed,
             "preset": asdict(self.preset),
             "splits": {name: asdict(split) for name, split in self.splits.items()},
         }
+        if self.validate_grasps or self.trials:  # v1's definition stays as it was
+            out["validate_grasps"] = self.validate_grasps
+            out["trials"] = {name: asdict(trial) for name, trial in self.trials.items()}
+        return out
 
     def image_sets(self, stems: Sequence[str]) -> dict[str, list[str]]:
         """Each split's members among `stems` (``<name>_<scene:05d>_<view>``), sorted."""
@@ -101,10 +123,13 @@ def load_benchmark(name: str | os.PathLike[str]) -> Benchmark:
             layout=str(preset_raw.pop("layout")),
             objects=tuple(int(v) for v in preset_raw.pop("objects")),
             oblique_views=int(preset_raw.pop("oblique_views")),
+            offset_views=int(preset_raw.pop("offset_views", 0)),
             size=tuple(int(v) for v in preset_raw.pop("size")),
+            shader=str(preset_raw.pop("shader", "default")),  # v1 has none: SAPIEN's own
             **{key: _pair_or_float(value) for key, value in preset_raw.items()},
         )
         views = ["t", *(f"o{k + 1}" for k in range(preset.oblique_views))]
+        views += [f"s{k + 1}" for k in range(preset.offset_views)]
         splits = {}
         for split_name, split in dict(raw["splits"]).items():
             first, end = (int(v) for v in split["scenes"])
@@ -114,9 +139,37 @@ def load_benchmark(name: str | os.PathLike[str]) -> Benchmark:
             if unknown or not 0 <= first < end or kind not in (None, "image", "object"):
                 raise ValueError(f"split {split_name}: scenes {first}–{end}, views {chosen}")
             splits[str(split_name)] = BenchmarkSplit(first, end, chosen, kind)
-        return Benchmark(str(raw["name"]), int(raw["version"]), int(raw["seed"]), preset, splits)
+        trials = {
+            str(key): TrialSet(str(value["file"]), str(value["sha256"]))
+            for key, value in dict(raw.get("trials") or {}).items()
+        }
+        return Benchmark(
+            str(raw["name"]),
+            int(raw["version"]),
+            int(raw["seed"]),
+            preset,
+            splits,
+            bool(raw.get("validate_grasps", False)),
+            trials,
+        )
     except (KeyError, TypeError, ValueError) as error:
         raise DataError(path, None, f"not a benchmark definition ({error})") from error
+
+
+def trial_scenes(spec: str) -> tuple[Path, str | None]:
+    """The scene file that ``sim grasp --scenes SPEC`` names, and the sha256 it must have:
+    ``NAME:SET`` is trial set SET of the shipped benchmark NAME (hash-checked), anything else
+    a path of the user's (no hash)."""
+    name, colon, chosen = spec.partition(":")
+    if colon and name in benchmark_names():
+        benchmark = load_benchmark(name)
+        if chosen not in benchmark.trials:
+            raise SemgraspError(
+                f"{name} has no trial set {chosen!r} (sets: {', '.join(benchmark.trials)})"
+            )
+        trial = benchmark.trials[chosen]
+        return trial.path(), trial.sha256
+    return Path(spec), None
 
 
 def _pair_or_float(value: Any) -> Any:
@@ -163,6 +216,7 @@ def make_benchmark(
         backend=backend,
         overwrite=overwrite,
         image_sets=subset.image_sets,
+        validate_grasps=benchmark.validate_grasps,
         record={"benchmark": benchmark.to_json(), "splits": chosen, "limit": limit},
         progress=progress,
     )

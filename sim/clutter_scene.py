@@ -23,6 +23,24 @@ import semgrasp.sim  # noqa: F401  (points Vulkan at the installed driver before
 from semgrasp.datasets.catalogue import Catalogue, SampledObject
 from semgrasp.sim.camera_geometry import intrinsics, optical_to_sapien
 
+# The camera shader packs a renderer can use: ``forward`` (semgrasp's own, sim/shaders/forward:
+# one pass, no image-based-lighting table, so a process's first picture takes ~0.2 s instead
+# of the ~6 s SAPIEN's ``default`` pack spends computing that table on a software driver; the
+# pictures differ from ``default``'s by 0.5 grey levels on average) or SAPIEN's ``default``
+# (clutter-v1's images).
+SHADERS = ("forward", "default")
+DEFAULT_SHADER = "forward"
+
+
+def shader_dir(shader: str) -> str:
+    """What `sapien.render.set_camera_shader_dir` takes for `shader` (a name of `SHADERS`)."""
+    from pathlib import Path
+
+    if shader not in SHADERS:
+        raise ValueError(f"shader must be one of {', '.join(SHADERS)}, not {shader!r}")
+    return str(Path(__file__).with_name("shaders") / shader) if shader == "forward" else shader
+
+
 TABLE_HALF_SIZE = (0.35, 0.35)
 TABLE_THICKNESS = 0.03
 TIMESTEP = 1.0 / 240.0
@@ -314,6 +332,21 @@ def settled_scene(
     return [o for o, k in zip(objects, keep, strict=True) if k], settled.poses[keep]
 
 
+def perturb_poses(poses: np.ndarray, amount: float, rng: np.random.Generator) -> np.ndarray:
+    """`poses` (N, 4, 4) each moved by up to `amount` metres along every axis and turned by
+    up to `amount` radians about every axis (uniform draws from `rng`): a nudge far below any
+    physical meaning, of the size of the floating-point detail in which two CPUs' PhysX runs
+    differ, to measure how sensitive an outcome is to it."""
+    from semgrasp.sim.robot import rotation_xyz
+
+    moved = np.array(poses, dtype=np.float64, copy=True)
+    for pose in moved:
+        angles = rng.uniform(-amount, amount, 3)
+        pose[:3, :3] = rotation_xyz(tuple(float(a) for a in angles)) @ pose[:3, :3]
+        pose[:3, 3] += rng.uniform(-amount, amount, 3)
+    return moved
+
+
 def surface_texture(
     kind: str, colour: tuple[float, float, float], rng: np.random.Generator, size: int = 64
 ) -> np.ndarray | None:
@@ -343,16 +376,23 @@ def surface_texture(
 class ClutterRenderer:
     """A SAPIEN render scene with a table, lights and one camera of fixed size.
 
-    `fovy` is the vertical field of view in radians. Call `set_environment` (lighting, table
-    and floor look), `set_objects` (bodies at their settled poses) and then `render` for each
-    camera pose.
+    `fovy` is the vertical field of view in radians; `shader` a camera shader pack of
+    `SHADERS`. Call `set_environment` (lighting, table and floor look), `set_objects` (bodies
+    at their settled poses) and then `render` for each camera pose.
     """
 
-    def __init__(self, width: int, height: int, fovy: float = math.radians(50.0)) -> None:
+    def __init__(
+        self,
+        width: int,
+        height: int,
+        fovy: float = math.radians(50.0),
+        shader: str = DEFAULT_SHADER,
+    ) -> None:
         import sapien
 
         self._sapien = sapien
-        self.width, self.height, self.fovy = width, height, fovy
+        self.width, self.height, self.fovy, self.shader = width, height, fovy, shader
+        sapien.render.set_camera_shader_dir(shader_dir(shader))  # for the camera made below
         self.scene = sapien.Scene()
         self.camera = self.scene.add_camera("camera", width, height, fovy, 0.02, 5.0)
         self.K = intrinsics(width, height, fovy)

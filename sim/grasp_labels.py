@@ -218,3 +218,12 @@ def view_grasps(
         labels.append(np.array(rows, dtype=np.float64) if rows else empty_grasps())
         trials.append(object_trials)
     return (labels, trials) if with_trials else labels
+
+
+def label_order(rows: np.ndarray, trials: list, pose: np.ndarray) -> np.ndarray:
+    """Indices of an object's label `rows` nearest its frame origin (`pose`'s translation)
+    first, by their 3-D grasp centres (`trials`, `semgrasp.sim.grasp_labels.GraspTrial`)."""
+    if not len(rows):
+        return np.zeros(0, dtype=int)
+    centres = np.array([trial.centre for trial in trials])
+    return np.argsort(np.linalg.norm(centres - pose[:3, 3], axis=1), kind="stable")

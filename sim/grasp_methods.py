@@ -3,13 +3,16 @@ names and code as ``eval task-grasp``), plus the ``oracle``, which only a simula
 
 A trial calls a method as ``method(rgb, depth, target, truth)`` with the `GroundTruth` of
 `observation_truth`: the target's true mask and box from the simulator's segmentation (read by
-``gt-mask-grcnn`` and ``gt-box-grcnn`` only) and the robot's `semgrasp.sim.robot.Observation`
-as ``truth.scene`` (read by the ``oracle`` only).
+``gt-mask-grcnn`` and ``gt-box-grcnn`` only) and, as ``truth.scene``, a `TrialTruth`: the
+robot's `semgrasp.sim.robot.Observation` and the trial's rehearsal (read by the ``oracle``
+only).
 """
 
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -18,61 +21,91 @@ from semgrasp.pipelines.methods import MethodSpec, mask_box, register_method
 from semgrasp.sim.gripper import DEFAULT_GRIPPER, ParallelGripperSpec
 from semgrasp.sim.robot import Observation
 
+REHEARSALS = 8  # labels of one object executed in rehearsal at most (`oracle_labels` order)
 
-def observation_truth(observation: Observation, target_class: str) -> GroundTruth:
+
+@dataclass(frozen=True)
+class TrialTruth:
+    """What only the simulator knows of a trial's first view: its `observation` (with the
+    true camera pose, objects and poses) and `rehearse(grasp) → outcome`, which executes a
+    pixel grasp of that view in a fresh copy of the scene (the trial's own plan and motions:
+    `semgrasp.sim.grasp_trials.Rehearsal`), or None where there is no scene to copy."""
+
+    observation: Observation
+    rehearse: Callable[[np.ndarray], str] | None = None
+
+
+def oracle_labels(
+    observation: Observation, spec: ParallelGripperSpec = DEFAULT_GRIPPER
+) -> list[tuple[float, np.ndarray]]:
+    """Per object of `observation`: (the highest grasp centre of its labels, metres, or
+    −inf without labels; its labels (M, 5), pixels) from
+    `semgrasp.sim.grasp_labels.view_grasps` with the true camera pose, the labels ordered
+    nearest the object's frame origin first (its middle, for a balanced lift)."""
+    from semgrasp.sim.clutter_scene import RenderedView
+    from semgrasp.sim.grasp_labels import label_order, view_grasps
+
+    view = RenderedView(
+        observation.rgb,
+        observation.depth,
+        observation.segmentation,
+        observation.K,
+        observation.true_camera_pose,
+    )
+    poses = observation.object_poses
+    labels, trials = view_grasps(list(observation.objects), poses, view, spec, with_trials=True)
+    ranked = []
+    for index, (rows, object_trials) in enumerate(zip(labels, trials, strict=True)):
+        top = max((trial.centre[2] for trial in object_trials), default=-np.inf)
+        ranked.append((float(top), rows[label_order(rows, object_trials, poses[index])]))
+    return ranked
+
+
+def observation_truth(
+    observation: Observation,
+    target_class: str,
+    rehearse: Callable[[np.ndarray], str] | None = None,
+) -> GroundTruth:
     """The `GroundTruth` of a trial: the pixels of every object of `target_class` in the
-    simulator's segmentation, the box of the largest of them, the support surface (label 0)."""
+    simulator's segmentation, the box of the largest of them, the support surface (label 0),
+    and the `TrialTruth` of `observation` and `rehearse`."""
     targets = [i + 1 for i, o in enumerate(observation.objects) if o.class_name == target_class]
     mask = np.isin(observation.segmentation, targets)
     return GroundTruth(
         mask=mask if mask.any() else None,
         box=mask_box(mask),
         background=observation.segmentation == 0,
-        scene=observation,
+        scene=TrialTruth(observation, rehearse),
     )
 
 
 class OracleMethod:
     """Ground truth as a method: the target class's objects' true masks and the geometric
-    grasp labels of `semgrasp.sim.grasp_labels.view_grasps` (projected with the true camera
-    pose). Best: on the target object that reaches highest (the one on top of the pile, the
-    least likely to be pinned), the label nearest the object's frame origin (its middle, for
-    a balanced lift)."""
+    grasp labels of `oracle_labels`. The objects are taken top first (the one reaching
+    highest: the least likely to be pinned), each one's labels nearest its middle first; with
+    the trial's rehearsal, the first label that succeeds in rehearsal (at most `rehearsals`
+    per object), else — or without a rehearsal — the first label."""
 
-    def __init__(self, spec: ParallelGripperSpec = DEFAULT_GRIPPER) -> None:
-        self.spec = spec
+    def __init__(
+        self, spec: ParallelGripperSpec = DEFAULT_GRIPPER, rehearsals: int = REHEARSALS
+    ) -> None:
+        self.spec, self.rehearsals = spec, rehearsals
 
     def __call__(self, rgb, depth, target_class: str, truth: GroundTruth):
         from semgrasp.pipelines.task_grasp import GraspResult
-        from semgrasp.sim.clutter_scene import RenderedView
-        from semgrasp.sim.grasp_labels import view_grasps
 
         start = time.perf_counter()
-        observation = truth.scene
-        view = RenderedView(
-            rgb,
-            depth,
-            observation.segmentation,
-            observation.K,
-            observation.true_camera_pose,
-        )
-        objects, poses = list(observation.objects), observation.object_poses
-        labels, trials = view_grasps(objects, poses, view, self.spec, with_trials=True)
+        observation, rehearse = truth.scene.observation, truth.scene.rehearse
+        objects = observation.objects
         targets = [i for i, o in enumerate(objects) if o.class_name == target_class]
         mask = np.isin(observation.segmentation, np.array(targets) + 1)
-        best, best_key = None, None
-        for index in targets:
-            if not trials[index]:
-                continue
-            top = max(trial.centre[2] for trial in trials[index])
-            origin = poses[index][:3, 3]
-            for row, trial in zip(labels[index], trials[index], strict=True):
-                off_centre = float(np.linalg.norm(np.array(trial.centre) - origin))
-                key = (top, -off_centre)
-                if best_key is None or key > best_key:
-                    best, best_key = row, key
-        seconds = time.perf_counter() - start
-        times = {"total": seconds}
+        ranked = oracle_labels(observation, self.spec)
+        order = sorted((i for i in targets if len(ranked[i][1])), key=lambda i: -ranked[i][0])
+        best = ranked[order[0]][1][0] if order else None
+        if rehearse is not None:
+            tried = (row for i in order for row in ranked[i][1][: self.rehearsals])
+            best = next((row for row in tried if rehearse(row) == "success"), best)
+        times = {"total": time.perf_counter() - start}
         if best is None:
             reason = "target not seen" if not mask.any() else "no collision-free label"
             return GraspResult(None, 0.0, mask, times, reason=reason)
@@ -82,7 +115,8 @@ class OracleMethod:
 register_method(
     MethodSpec(
         "oracle",
-        "ground-truth mask + geometric labels (top object, grasp nearest its middle)",
+        "ground-truth mask + geometric labels (top object, the grasp nearest its middle that "
+        "succeeds in rehearsal)",
         lambda options, models: OracleMethod(),
     )
 )

@@ -8,7 +8,12 @@ One trial (`grasp_trial`), after the main paper's section IV-E and Fig. 15:
    apart). The eye-in-hand camera starts `camera_height` metres above the table centre
    (placed there through the robot's hand-eye *estimate*).
 2. Target: one object seen by the camera (at least `min_target_pixels` pixels) is drawn at
-   random; its class name is the task.
+   random; its class name is the task. Under ``GraspSettings.targets = "executable"`` (the
+   default) only an object that can be grasped from this view is kept: one of its first
+   `rehearsals` geometric labels (`semgrasp.sim.grasp_methods.oracle_labels`) must succeed
+   in rehearsal (`Rehearsal`: the label turned into a plan and executed, as in steps 4–6,
+   in a fresh copy of the scene); otherwise the next seen object is drawn, and the record
+   counts the draws rejected (``rejected_targets``). ``"seen"``: any seen object (v1).
 3. The method `(rgb, depth, target_class, observation) → result` (registered by name in
    `semgrasp.sim.grasp_methods`) returns a pixel grasp ``(cx, cy, theta, opening, jaw)`` or None.
 4. Pixel to 3-D (`plan_grasp`): the depth at the grasp centre (median of the valid depths in
@@ -47,14 +52,17 @@ from typing import Any
 
 import numpy as np
 
+from semgrasp.core.errors import SemgraspError
 from semgrasp.core.parallel import LOCAL, Backend
 from semgrasp.pipelines.methods import METHODS, Method, ModelCache, build_method, zoo_options
 from semgrasp.sim.clutter_scene import TABLE_HALF_SIZE
-from semgrasp.sim.grasp_methods import observation_truth
+from semgrasp.sim.grasp_methods import REHEARSALS, observation_truth, oracle_labels
+from semgrasp.sim.grasp_scenes import GraspScene
 from semgrasp.sim.gripper import DEFAULT_GRIPPER, ParallelGripperSpec
 from semgrasp.sim.robot import Observation, home_pose, tool_pose
 
 OPENINGS = ("predicted", "margin", "full")
+TARGET_RULES = ("executable", "seen")
 FAILURES = ("no_grasp", "unreachable", "wrong_object", "collision", "slipped", "missed")
 # the scene layouts of `clutter_scene.LAYOUTS`; discrete objects kept within the camera's view
 LAYOUT_OPTIONS = {"dense": {}, "stacked": {}, "discrete": {"area_half_size": 0.14}}
@@ -91,6 +99,10 @@ class GraspSettings:
     lift_threshold: float = 0.075
     table_margin: float = 0.002
     collision_tolerance: float = 0.01
+    targets: str = "executable"  # `TARGET_RULES`: an object with a grasp that executes, or "seen"
+    rehearsals: int = REHEARSALS  # labels per object tried in rehearsal (target draw, oracle)
+    shader: str = "forward"  # the camera shader pack (`semgrasp.sim.clutter_scene.SHADERS`)
+    perturbation: float = 0.0  # > 0: settled poses nudged by this much (m, rad), a sensitivity test
 
 
 @dataclass(frozen=True)
@@ -199,6 +211,62 @@ def execute_plan(robot, plan: GraspPlan, target_class: str, settings: GraspSetti
     }
 
 
+class Rehearsal:
+    """Pixel grasps of a trial's first view executed before the trial, each in a fresh copy
+    of its scene (`EyeInHandRobot.blind_copy`: the objects at their settled `poses`, the tool
+    at `home`), by the trial's own `plan_grasp` and `execute_plan`: the outcome the trial
+    would have with that grasp (PhysX repeats a fresh scene exactly on one machine).
+    ``rehearsal(grasp, target_class)`` returns the outcome; outcomes are remembered, so the
+    target draw and the oracle never execute one grasp twice; `executed` counts those run."""
+
+    def __init__(self, robot, poses: np.ndarray, home: np.ndarray, observation, settings):
+        self.robot, self.poses, self.home = robot, poses, home
+        self.observation, self.settings = observation, settings
+        self.outcomes: dict[tuple[bytes, str], str] = {}
+
+    @property
+    def executed(self) -> int:
+        return len(self.outcomes)
+
+    def outcome(self, grasp: np.ndarray, target_class: str) -> str | None:
+        """The outcome of `grasp` if it was rehearsed, else None."""
+        return self.outcomes.get((np.asarray(grasp, np.float64).tobytes(), target_class))
+
+    def __call__(self, grasp: np.ndarray, target_class: str) -> str:
+        key = (np.asarray(grasp, np.float64).tobytes(), target_class)
+        if key not in self.outcomes:
+            plan = plan_grasp(grasp, self.observation, self.settings, self.robot.spec)
+            if plan is None:
+                self.outcomes[key] = "unreachable"
+            else:
+                copy = self.robot.blind_copy()
+                copy.load_physics(self.robot.objects, self.poses, self.home)
+                self.outcomes[key] = execute_plan(copy, plan, target_class, self.settings)[
+                    "outcome"
+                ]
+        return self.outcomes[key]
+
+
+def draw_target(
+    seen: list[int], objects, settings: GraspSettings, rng, rehearsal: Rehearsal
+) -> tuple[int | None, int]:
+    """The target object drawn among `seen` by `settings.targets` (module docstring, step
+    2), or None when no seen object qualifies; and the number of draws rejected."""
+    if settings.targets not in TARGET_RULES:
+        raise ValueError(f"targets must be one of {', '.join(TARGET_RULES)}")
+    if not seen:
+        return None, 0
+    if settings.targets == "seen":
+        return int(rng.choice(seen)), 0
+    ranked = oracle_labels(rehearsal.observation, rehearsal.robot.spec)
+    for rejected, index in enumerate(int(i) for i in rng.permutation(seen)):
+        name = objects[index].class_name
+        rows = ranked[index][1][: settings.rehearsals]
+        if any(rehearsal(row, name) == "success" for row in rows):
+            return index, rejected
+    return None, len(seen)
+
+
 # -- one trial -------------------------------------------------------------------------------
 
 
@@ -220,6 +288,36 @@ def draw_trial(rgb: np.ndarray, grasp: np.ndarray | None, outcome: str, target: 
     return canvas
 
 
+def seen_objects(observation: Observation, min_pixels: int) -> list[int]:
+    """Indices of the objects with at least `min_pixels` pixels in `observation`."""
+    ids, counts = np.unique(observation.segmentation, return_counts=True)
+    return [int(i) - 1 for i, c in zip(ids, counts, strict=True) if i > 0 and c >= min_pixels]
+
+
+def draw_grasp_scene(
+    index: int, seed: int, settings: GraspSettings, robot, catalogue
+) -> GraspScene:
+    """Steps 1–2 of trial `index` of a run seeded `seed` (module docstring): the settled
+    scene, the tool's start pose, the look and the target, as a `GraspScene`. Leaves `robot`
+    loaded with the scene."""
+    from semgrasp.sim.clutter_scene import scene_objects, settled_scene
+
+    rng = np.random.default_rng([seed, index])
+    layout, options = trial_layout(settings.preset, index)
+    objects, poses = settled_scene(
+        scene_objects(catalogue, settings.objects, rng), layout, rng, **options
+    )
+    jitter = rng.uniform(-settings.camera_jitter, settings.camera_jitter, 2)
+    home = home_pose(jitter, settings.camera_height, robot.hand_eye, rng.uniform(-math.pi, math.pi))
+    look = rng.bit_generator.state
+    robot.load_scene(objects, poses, home, rng)
+    observation = robot.observe()
+    rehearsal = Rehearsal(robot, poses, home, observation, settings)
+    seen = seen_objects(observation, settings.min_target_pixels)
+    target_object, rejected = draw_target(seen, objects, settings, rng, rehearsal)
+    return GraspScene(index, tuple(objects), poses, home, look, target_object, rejected)
+
+
 def grasp_trial(
     index: int,
     seed: int,
@@ -229,39 +327,40 @@ def grasp_trial(
     catalogue,
     *,
     keep_image: bool = False,
+    scene: GraspScene | None = None,
 ) -> dict[str, Any]:
-    """Run trial `index` of a run seeded `seed` (module docstring); returns its result as a
-    JSON-ready dict (with ``"figure"``, the drawn view, when `keep_image`)."""
-    from semgrasp.sim.clutter_scene import scene_objects, settled_scene
+    """Run trial `index` of a run seeded `seed` (module docstring) — from the stored `scene`
+    when given (`semgrasp.sim.grasp_scenes`), else from the scene `draw_grasp_scene` draws;
+    returns its result as a JSON-ready dict (with ``"figure"``, the drawn view, when
+    `keep_image`)."""
+    from semgrasp.sim.clutter_scene import perturb_poses
 
     start = time.perf_counter()
-    rng = np.random.default_rng([seed, index])
-    layout, options = trial_layout(settings.preset, index)
-    objects, poses = settled_scene(
-        scene_objects(catalogue, settings.objects, rng), layout, rng, **options
-    )
-    jitter = rng.uniform(-settings.camera_jitter, settings.camera_jitter, 2)
-    home = home_pose(jitter, settings.camera_height, robot.hand_eye, rng.uniform(-math.pi, math.pi))
-    robot.load_scene(objects, poses, home, rng)
+    if scene is None:
+        scene = draw_grasp_scene(index, seed, settings, robot, catalogue)
+    objects, poses, home = list(scene.objects), scene.poses, scene.home
+    if settings.perturbation > 0:  # drawn apart: the scene's own draws stay as without it
+        poses = perturb_poses(poses, settings.perturbation, np.random.default_rng([seed, index, 1]))
+    robot.load_scene(objects, poses, home, scene.look_rng())
     observation = robot.observe()
-    ids, counts = np.unique(observation.segmentation, return_counts=True)
-    seen = [
-        int(i) - 1
-        for i, c in zip(ids, counts, strict=True)
-        if i > 0 and c >= settings.min_target_pixels
-    ]
-    result: dict[str, Any] = {"index": index, "objects": len(objects)}
-    if not seen:
+    result: dict[str, Any] = {
+        "index": index,
+        "objects": len(objects),
+        "rejected_targets": scene.rejected_targets,
+    }
+    target_object = scene.target_object
+    if target_object is None:
         result.update(outcome="no_target", success=False, trial_s=time.perf_counter() - start)
         return result
-    target_object = int(rng.choice(seen))
+    rehearsal = Rehearsal(robot, poses, home, observation, settings)
     target = objects[target_object].class_name
     detect_start = time.perf_counter()
-    truth = observation_truth(observation, target)
+    truth = observation_truth(observation, target, lambda grasp: rehearsal(grasp, target))
     prediction = method(observation.rgb, observation.depth, target, truth)
     detection_s = time.perf_counter() - detect_start
     grasp = None if prediction.grasp is None else np.asarray(prediction.grasp, float)
     result.update(
+        rehearsals=rehearsal.executed,
         target_class=target,
         target_object=target_object,
         detection_s=detection_s,
@@ -285,6 +384,9 @@ def grasp_trial(
                 }
             )
             result.update(execute_plan(robot, plan, target, settings))
+            # the rehearsal's outcome of this grasp, where it had one (the oracle's): the two
+            # differ only where PhysX does not repeat a fresh scene exactly
+            result["rehearsed_outcome"] = rehearsal.outcome(grasp, target)
     result["success"] = result["outcome"] == "success"
     result["physics_steps"] = robot.steps
     result["trial_s"] = time.perf_counter() - start
@@ -332,17 +434,14 @@ def _grasp_worker(index: int) -> dict[str, Any]:
     """One trial in a worker process: the method, robot and catalogue are made on first use."""
     from semgrasp.core.parallel import worker_state
     from semgrasp.datasets.catalogue import load_catalogue
-    from semgrasp.sim.robot import DEFAULT_MOUNT
-    from semgrasp.sim.trial_runner import worker_robot
+    from semgrasp.sim.trial_runner import settings_robot
 
     state = worker_state()
     settings: GraspSettings = state["settings"]
     if "method" not in state:
         state["method"] = build_method(state["method_name"], state["method_options"])
         state["catalogue"] = load_catalogue(state["catalogue_path"])
-    robot = worker_robot(
-        settings.size, math.radians(settings.fovy_deg), DEFAULT_MOUNT, np.array(state["hand_eye"])
-    )
+    robot = settings_robot(settings, state["hand_eye"])
     return grasp_trial(
         index,
         state["seed"],
@@ -351,7 +450,70 @@ def _grasp_worker(index: int) -> dict[str, Any]:
         robot,
         state["catalogue"],
         keep_image=index in state["figure_trials"],
+        scene=state["scenes"].get(index),
     )
+
+
+def _scene_worker(index: int) -> dict[str, Any]:
+    """One trial's scene drawn in a worker process (`draw_grasp_scene`), as JSON."""
+    from semgrasp.core.parallel import worker_state
+    from semgrasp.datasets.catalogue import load_catalogue
+    from semgrasp.sim.grasp_scenes import scene_json
+    from semgrasp.sim.trial_runner import settings_robot
+
+    state = worker_state()
+    settings: GraspSettings = state["settings"]
+    if "catalogue" not in state:
+        state["catalogue"] = load_catalogue(state["catalogue_path"])
+    robot = settings_robot(settings, state["hand_eye"])
+    scene = draw_grasp_scene(index, state["seed"], settings, robot, state["catalogue"])
+    return scene_json(scene)
+
+
+def draw_scene_set(
+    *,
+    settings: GraspSettings = GraspSettings(),
+    trials: int = 200,
+    seed: int = 0,
+    workers: int = 1,
+    backend: Backend = LOCAL,
+    calibration_views: int = 15,
+    calibration_noise_px: float = 0.2,
+    calibration_method: str = "tsai",
+    catalogue: str | None = None,
+    progress=None,
+):
+    """The `semgrasp.sim.grasp_scenes.SceneSet` of trials 0 … `trials` − 1 of a run seeded
+    `seed`: each trial's scene as `draw_grasp_scene` draws it (the same scenes `run_grasp_trials`
+    draws without a scene set), with the run's hand-eye estimate."""
+    from semgrasp.sim.grasp_scenes import SCENE_SETTINGS, SceneSet, scene_from_json
+    from semgrasp.sim.trial_runner import run_calibration, run_trials, settings_json
+
+    hand_eye, _ = run_calibration(
+        settings.size,
+        settings.fovy_deg,
+        seed,
+        calibration_views,
+        calibration_noise_px,
+        calibration_method,
+    )
+    state = {
+        "settings": settings,
+        "seed": seed,
+        "catalogue_path": catalogue,
+        "hand_eye": hand_eye.tolist(),
+    }
+    drawn = run_trials(
+        _scene_worker,
+        list(range(trials)),
+        workers=workers,
+        state=state,
+        progress=progress,
+        backend=backend,
+    )
+    kept = {k: v for k, v in settings_json(settings).items() if k in SCENE_SETTINGS}
+    scenes = {item["index"]: scene_from_json(item) for item in drawn}
+    return SceneSet(kept, seed, hand_eye, scenes)
 
 
 def figure_grid(images: list[np.ndarray], columns: int = 3) -> np.ndarray:
@@ -381,9 +543,18 @@ def run_grasp_trials(
     catalogue: str | None = None,
     figure_trials: int = 6,
     progress=None,
+    scene_set=None,
+    scenes_from: dict[str, str] | None = None,
 ) -> tuple[dict[str, Any], np.ndarray | None]:
     """Run the trials of `shard` out of `trials`; returns (record fields, Fig. 15-style
-    figure of the first `figure_trials` trials of the shard, or None)."""
+    figure of the first `figure_trials` trials of the shard, or None).
+
+    With `scene_set` (a `semgrasp.sim.grasp_scenes.SceneSet`), the trials start from its
+    stored scenes: its scene settings, seed and hand-eye estimate replace those given (no
+    calibration is run), `trials` counts its first scenes, and `scenes_from` (the file and
+    its sha256) goes in the record."""
+    from dataclasses import replace
+
     from semgrasp.sim.trial_runner import run_calibration, run_trials, shard_indices, trial_record
 
     if method not in METHODS:
@@ -392,15 +563,26 @@ def run_grasp_trials(
     method_options.update(zoo_options(METHODS[method], method_options))  # named in the record
     # fail early, before workers start, on bad options and on models of other classes
     build_method(method, method_options, scene_models(method_options, catalogue))
-    hand_eye, calibration = run_calibration(
-        settings.size,
-        settings.fovy_deg,
-        seed,
-        calibration_views,
-        calibration_noise_px,
-        calibration_method,
-    )
-    indices = shard_indices(trials, shard)
+    stored: dict[int, GraspScene] = {}
+    if scene_set is None:
+        hand_eye, calibration = run_calibration(
+            settings.size,
+            settings.fovy_deg,
+            seed,
+            calibration_views,
+            calibration_noise_px,
+            calibration_method,
+        )
+        indices = shard_indices(trials, shard)
+    else:
+        fields = {k: tuple(v) if isinstance(v, list) else v for k, v in scene_set.settings.items()}
+        settings, seed, hand_eye = replace(settings, **fields), scene_set.seed, scene_set.hand_eye
+        calibration = {"stored": "the scene set's hand-eye estimate", **(scenes_from or {})}
+        available = sorted(scene_set.scenes)
+        if trials > len(available):
+            raise SemgraspError(f"--trials {trials}: the scene set holds {len(available)} trials")
+        indices = available[:trials][shard[0] :: shard[1]]
+        stored = {i: scene_set.scenes[i] for i in indices}
     state = {
         "settings": settings,
         "seed": seed,
@@ -409,6 +591,7 @@ def run_grasp_trials(
         "catalogue_path": catalogue,
         "hand_eye": hand_eye.tolist(),
         "figure_trials": set(indices[:figure_trials]),
+        "scenes": stored,
     }
     start = time.perf_counter()
     results = run_trials(
@@ -419,6 +602,7 @@ def run_grasp_trials(
     head = {
         "method": method,
         "method_options": {k: str(v) for k, v in (method_options or {}).items()},
+        "scenes": scenes_from,
     }
     record = trial_record(
         head,

@@ -1,140 +1,104 @@
-"""Execute grasp labels in physics: does the parallel-jaw gripper lift the object?
+"""Execute grasp labels in physics, as a grasp trial would: does the gripper lift the object?
 
-One trial (`execute_grasp`) builds a fresh physics-only SAPIEN scene — the table (ground plane
-z = 0, the materials of `clutter_scene.settle`) and every object of the scene at its settled
-pose — so a trial depends on its inputs only (PhysX results depend on a scene's history, see
-`clutter_scene`), and trials can run in any order or process. The gripper
-(`semgrasp.sim.gripper`) then:
+A label is a pixel rectangle of a rendered view. `execute_label` runs it exactly as a grasp
+trial runs a method's grasp (`semgrasp.sim.grasp_trials`): `plan_grasp` turns it into a tool
+motion through the view's depth and camera pose — the same depth window, opening policy
+(the predicted width + `GraspSettings.opening_margin` by default), grasp depth and table
+margin — and `execute_plan` executes it with the same motions, timing and outcome rules, on a
+camera-less robot (`EyeInHandRobot.blind_copy`) in a fresh physics-only scene of the objects
+at their settled poses, the tool starting straight above the grasp at the camera's height.
+So a label kept here is one a method that predicted it would see succeed in a trial, and the
+trial's own rehearsal (`semgrasp.sim.grasp_trials.Rehearsal`) is this same execution. Every
+execution depends on its inputs only: labels can run in any order or process.
 
-1. starts `back_off` metres back along the approach, its pads opened to the grasp's opening;
-2. moves in along the approach to the grasp point in `approach_time` seconds, and waits
-   `settle_time` — stopping short where the fingertips would go below `table_margin` above
-   the table, as a real controller would;
-3. closes both fingers together (force-limited) for `close_time`;
-4. lifts `lift` metres straight up (world +z) in `lift_time`, then holds for `hold_time`.
-
-Success: the target object rose by more than `lift_threshold`, touches both fingers at the
-end of the hold, and no other object rose by more than `lift_threshold` (nothing was lifted
-with it). Distances in metres, times in seconds; the timestep is `clutter_scene.TIMESTEP`.
+Trials grasp top-down, so a label of an oblique view is executed top-down too, at the surface
+point it marks: what a network that predicts it on such a view would make the robot do.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 
 from semgrasp.datasets.catalogue import SampledObject
-from semgrasp.sim.clutter_scene import physics_scene
-from semgrasp.sim.grasp_labels import GraspTrial
-from semgrasp.sim.gripper import DEFAULT_GRIPPER, ParallelGripper, ParallelGripperSpec, hand_frame
+from semgrasp.sim.clutter_scene import RenderedView
+from semgrasp.sim.grasp_labels import label_order
+from semgrasp.sim.grasp_trials import GraspSettings, execute_plan, plan_grasp
+from semgrasp.sim.gripper import DEFAULT_GRIPPER, ParallelGripperSpec
+from semgrasp.sim.robot import EyeInHandRobot, Observation, tool_pose
+
+# labels of one object executed at most, nearest its middle first (the rest are dropped)
+MAX_LABELS_PER_OBJECT = 8
+TRIAL_SETTINGS = GraspSettings()  # the grasp trials' own settings
 
 
-@dataclass(frozen=True)
-class TrialSettings:
-    """How a trial is run (metres, seconds); see the module docstring."""
-
-    back_off: float = 0.10
-    approach_time: float = 0.4
-    settle_time: float = 0.1
-    close_time: float = 0.3
-    lift: float = 0.10
-    lift_time: float = 0.4
-    hold_time: float = 0.3
-    lift_threshold: float = 0.05
-    table_margin: float = 0.002
-
-
-@dataclass(frozen=True)
-class TrialResult:
-    """The outcome of one trial: `success` by the rule of the module docstring; `rise`: how
-    far the target's centre rose (metres); `touches`: whether it touches the (left, right)
-    finger at the end; `others_lifted`: indices of other objects that rose past the
-    threshold; `opening`: the pad separation at the end (metres); `steps`: physics steps."""
-
-    success: bool
-    rise: float
-    touches: tuple[bool, bool]
-    others_lifted: tuple[int, ...]
-    opening: float
-    steps: int
-
-
-def _reach(centre: np.ndarray, rotation: np.ndarray, opening: float, spec, margin: float):
-    """How far along the approach (≤ 0: back) the TCP must stay from `centre` so that no
-    fingertip corner goes below `margin` above the table."""
-    corners = np.array(
-        [
-            [sx * (opening / 2 + spec.finger_thickness), sy * spec.finger_width / 2, spec.tip_depth]
-            for sx in (-1, 1)
-            for sy in (-1, 1)
-        ]
+def view_observation(view: RenderedView) -> Observation:
+    """`view` as the `Observation` `plan_grasp` reads: the camera itself is the tool (its
+    pose is the view's T_world_camera, the hand-eye transform the identity), so the plan is
+    where the view's depth and intrinsics put the label."""
+    return Observation(
+        rgb=view.rgb,
+        depth=view.depth,
+        segmentation=view.objects,
+        semantic=np.zeros(view.objects.shape, np.uint8),
+        K=view.K,
+        tool_pose=view.pose,
+        hand_eye=np.eye(4),
+        camera_pose=view.pose,
+        true_camera_pose=view.pose,
     )
-    lowest = float(np.min(centre[2] + corners @ rotation.T[:, 2]))
-    approach_down = -float(rotation[2, 2])  # how much one metre along the approach descends
-    if lowest >= margin or approach_down <= 1e-6:
-        return 0.0
-    return -(margin - lowest) / approach_down
 
 
-def execute_grasp(
+def execute_label(
     objects: list[SampledObject],
     poses: np.ndarray,
-    trial: GraspTrial,
+    label: np.ndarray,
+    view: RenderedView,
+    target_class: str,
+    settings: GraspSettings = TRIAL_SETTINGS,
     spec: ParallelGripperSpec = DEFAULT_GRIPPER,
-    settings: TrialSettings = TrialSettings(),
-) -> TrialResult:
-    """Run `trial` on `objects` at `poses` (T_world_object, (N, 4, 4)); see the module
-    docstring. Deterministic: the same inputs give the same result."""
-    scene, entities = physics_scene(objects, poses)
-    gripper = ParallelGripper(scene, spec)
-    approach = np.asarray(trial.approach, dtype=np.float64)
-    rotation = hand_frame(approach, trial.closing)
-    approach = rotation[:, 2]
-    centre = np.asarray(trial.centre, dtype=np.float64)
-    opening = min(trial.opening, spec.max_opening)
-    centre = centre + _reach(centre, rotation, opening, spec, settings.table_margin) * approach
-
-    def at(point: np.ndarray) -> np.ndarray:
-        pose = np.eye(4)
-        pose[:3, :3], pose[:3, 3] = rotation, point
-        return pose
-
-    gripper.reset(at(centre - settings.back_off * approach), opening)
-    steps = gripper.move_to(at(centre), settings.approach_time)
-    steps += gripper.wait(settings.settle_time)
-    gripper.close()
-    steps += gripper.wait(settings.close_time)
-    steps += gripper.move_to(at(centre + np.array([0.0, 0.0, settings.lift])), settings.lift_time)
-    steps += gripper.wait(settings.hold_time)
-    heights = np.array([entity.pose.p[2] for entity in entities]) - poses[:, 2, 3]
-    target = entities[trial.object_index]
-    left, right = gripper.touching()
-    touches = (target in left, target in right)
-    rise = float(heights[trial.object_index])
-    others = tuple(
-        int(i) for i in np.flatnonzero(heights > settings.lift_threshold) if i != trial.object_index
-    )
-    success = rise > settings.lift_threshold and all(touches) and not others
-    return TrialResult(success, rise, touches, others, gripper.opening, steps)
+) -> str:
+    """The trial outcome (``success`` or a failure of `semgrasp.sim.grasp_trials.FAILURES`)
+    of pixel grasp `label` (cx, cy, theta, opening, jaw) of `view` on a target of
+    `target_class`, with `objects` at `poses` (T_world_object, (N, 4, 4)); see the module
+    docstring. Deterministic: the same inputs give the same outcome."""
+    plan = plan_grasp(np.asarray(label, np.float64), view_observation(view), settings, spec)
+    if plan is None:
+        return "unreachable"
+    robot = EyeInHandRobot(None, np.eye(4), np.eye(4), spec)
+    start = [float(plan.position[0]), float(plan.position[1]), float(view.pose[2, 3])]
+    robot.load_physics(list(objects), poses, tool_pose(start, plan.yaw))
+    return execute_plan(robot, plan, target_class, settings)["outcome"]
 
 
 def validate_labels(
     objects: list[SampledObject],
     poses: np.ndarray,
     labels: list[np.ndarray],
-    trials: list[list[GraspTrial]],
+    trials: list[list],
+    view: RenderedView,
+    settings: GraspSettings = TRIAL_SETTINGS,
     spec: ParallelGripperSpec = DEFAULT_GRIPPER,
-    settings: TrialSettings = TrialSettings(),
-) -> tuple[list[np.ndarray], list[np.ndarray]]:
-    """Execute every label of `view_grasps(..., with_trials=True)`; returns, per object, the
-    labels whose trial succeeded and those whose trial failed (each (M, 5), pixels)."""
-    kept, failed = [], []
-    for rows, object_trials in zip(labels, trials, strict=True):
+    max_per_object: int | None = MAX_LABELS_PER_OBJECT,
+) -> tuple[list[np.ndarray], list[np.ndarray], int]:
+    """Execute the labels of `view_grasps(..., with_trials=True)` on `view`: per object, at
+    most `max_per_object` of them (nearest its middle first; None: all). Returns, per object,
+    the labels that succeeded and those that failed (each (M, 5), pixels, in the executed
+    order), and how many labels were left unexecuted and dropped."""
+    kept, failed, dropped = [], [], 0
+    for index, (rows, object_trials) in enumerate(zip(labels, trials, strict=True)):
+        order = label_order(rows, object_trials, poses[index])
+        if max_per_object is not None:
+            dropped += max(len(order) - max_per_object, 0)
+            order = order[:max_per_object]
+        name = objects[index].class_name
         success = np.array(
-            [execute_grasp(objects, poses, t, spec, settings).success for t in object_trials],
+            [
+                execute_label(objects, poses, rows[k], view, name, settings, spec) == "success"
+                for k in order
+            ],
             dtype=bool,
         )
-        kept.append(rows[success] if len(rows) else rows)
-        failed.append(rows[~success] if len(rows) else rows)
-    return kept, failed
+        chosen = rows[order] if len(order) else rows[:0]
+        kept.append(chosen[success] if len(order) else chosen)
+        failed.append(chosen[~success] if len(order) else chosen)
+    return kept, failed, dropped

@@ -23,10 +23,13 @@ CUBE_HALF_SIZE_M = 0.05
 LOOK_DOWN_WXYZ = [0.7071068, 0.0, 0.7071068, 0.0]  # camera +x (forward) onto world -z
 
 
-def probe(width: int, height: int, frames: int) -> dict[str, object]:
+def probe(width: int, height: int, frames: int, shader: str = "forward") -> dict[str, object]:
     start = time.perf_counter()
     import sapien
 
+    from semgrasp.sim.clutter_scene import shader_dir
+
+    sapien.render.set_camera_shader_dir(shader_dir(shader))
     scene = sapien.Scene()
     scene.set_ambient_light([0.4, 0.4, 0.4])
     scene.add_directional_light([0.3, 0.2, -1.0], [0.8, 0.8, 0.8], shadow=False)
@@ -80,6 +83,7 @@ def probe(width: int, height: int, frames: int) -> dict[str, object]:
         "first_frame_s": round(first_frame_s, 3),
         "frame_ms_median": round(1000 * float(np.median(times)), 2) if times else None,
         "frames": frames,
+        "shader": shader,
         "cube_pixels": int(cube_pixels.sum()),
         "depth_at_centre_m": round(float(depth[centre]), 4),
     }
@@ -90,9 +94,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--width", type=int, default=224)
     parser.add_argument("--height", type=int, default=224)
     parser.add_argument("--frames", type=int, default=5, help="frames timed after the first")
+    parser.add_argument("--shader", choices=("forward", "default"), default="forward")
     args = parser.parse_args(argv)
     try:
-        result = probe(args.width, args.height, args.frames)
+        result = probe(args.width, args.height, args.frames, args.shader)
     except Exception as error:  # reported to the parent as data, not a traceback
         result = {"ok": False, "error": f"{type(error).__name__}: {error}"}
     print(json.dumps(result))

@@ -143,15 +143,33 @@ class EyeInHandRobot:
         """A fresh physics scene with `objects` at `poses` (T_world_object, (N, 4, 4)) and
         the gripper at rest at `home` (T_world_tool), fingers wide open; the renderer gets a
         look (lighting, table) drawn from `rng` and the objects."""
+        self.load_physics(objects, poses, home)
+        self.renderer.set_environment(rng)
+        self.renderer.set_objects(self.objects, poses, rng)
+
+    def load_physics(self, objects: list[SampledObject], poses: np.ndarray, home: np.ndarray):
+        """The physics part of `load_scene` alone (nothing is rendered)."""
         from semgrasp.sim.clutter_scene import physics_scene
 
         self.objects = list(objects)
         self.scene, self._entities = physics_scene(self.objects, poses)
         self.gripper = ParallelGripper(self.scene, self.spec)
         self.gripper.reset(home, self.spec.max_opening)
-        self.renderer.set_environment(rng)
-        self.renderer.set_objects(self.objects, poses, rng)
         self.steps = 0
+
+    def blind_copy(self) -> EyeInHandRobot:
+        """A robot like this one (mount, estimate, gripper, speeds) without a camera, for
+        executing motions in a scene of its own (`load_physics`) that nobody observes."""
+        return EyeInHandRobot(
+            None,
+            self.mount,
+            self.hand_eye,
+            self.spec,
+            speed=self.speed,
+            turn_speed=self.turn_speed,
+            min_time=self.min_time,
+            settle_time=self.settle_time,
+        )
 
     @property
     def tool_pose(self) -> np.ndarray:

@@ -50,7 +50,11 @@ class Preset:
     joined by commas (scene `i` takes the ``i % n``-th), or ``mixed`` (``dense,discrete``);
     `objects`: inclusive range of objects dropped; `oblique_views`: views besides the
     top-down one; `camera_height`: top-down height range; `oblique_elevation` and
-    `oblique_distance`: ranges for the oblique cameras, aimed near the table centre.
+    `oblique_distance`: ranges for the oblique cameras, aimed near the table centre;
+    `shader`: the camera shader pack (`semgrasp.sim.clutter_scene.SHADERS`); `offset_views`:
+    top-down views ``s1``, ``s2`` … like a viewpoint trial's start (`offset_height` up,
+    `offset_distance` off the scene's centre in a random direction, a random turn), which show
+    the table's edge and the floor beside part of the pile.
     """
 
     name: str
@@ -62,6 +66,10 @@ class Preset:
     oblique_elevation: tuple[float, float] = (45.0, 70.0)
     oblique_distance: tuple[float, float] = (0.4, 0.55)
     fovy_deg: float = 50.0
+    shader: str = "forward"
+    offset_views: int = 0
+    offset_height: tuple[float, float] = (0.5, 0.6)
+    offset_distance: tuple[float, float] = (0.10, 0.22)
 
 
 PRESETS = {
@@ -81,7 +89,9 @@ def scene_layout(preset: Preset, scene: int) -> str:
 
 
 def camera_poses(preset: Preset, rng: np.random.Generator) -> list[tuple[str, np.ndarray]]:
-    """The scene's views: ("t", top-down) then ("o1", oblique)… as T_world_camera poses."""
+    """The scene's views: ("t", top-down), ("o1", oblique)…, then ("s1", off the pile)… as
+    T_world_camera poses (the offset views draw after the others: a preset without them
+    draws exactly as before they existed)."""
     centre = rng.uniform(-0.03, 0.03, 2)
     views = [
         ("t", top_down(centre, rng.uniform(*preset.camera_height), rng.uniform(-math.pi, math.pi)))
@@ -99,15 +109,22 @@ def camera_poses(preset: Preset, rng: np.random.Generator) -> list[tuple[str, np
         )
         target = np.array([*rng.uniform(-0.04, 0.04, 2), 0.0])
         views.append((f"o{index + 1}", look_at(eye, target)))
+    for index in range(preset.offset_views):
+        direction = rng.uniform(0.0, 2 * math.pi)
+        distance = rng.uniform(*preset.offset_distance)
+        at = centre + distance * np.array([math.cos(direction), math.sin(direction)])
+        height = rng.uniform(*preset.offset_height)
+        views.append((f"s{index + 1}", top_down(at, height, rng.uniform(-math.pi, math.pi))))
     return views
 
 
 class SceneGenerator:
     """Makes the samples of one scene at a time; holds the renderer (one per process).
 
-    With `validate_grasps`, every grasp label of every view is executed in physics
-    (`semgrasp.sim.grasp_validation`): successes stay in `Instance.grasps`, failures go to
-    `Sample.negative_grasps`, and ``sample.meta["grasp_trials"]`` / ``["grasp_successes"]``
+    With `validate_grasps`, the grasp labels of every view are executed as a grasp trial
+    would (`semgrasp.sim.grasp_validation`, at most 8 per object, the rest dropped):
+    successes stay in `Instance.grasps`, failures go to `Sample.negative_grasps`, and
+    ``sample.meta["grasp_trials"]`` / ``["grasp_successes"]`` / ``["grasps_dropped"]``
     count them.
     """
 
@@ -124,13 +141,15 @@ class SceneGenerator:
 
         self.preset, self.size, self.seed, self.catalogue = preset, size, seed, catalogue
         self.validate_grasps = validate_grasps
-        self.renderer = ClutterRenderer(size[0], size[1], math.radians(preset.fovy_deg))
+        self.renderer = ClutterRenderer(
+            size[0], size[1], math.radians(preset.fovy_deg), preset.shader
+        )
         self.class_names = catalogue.label_names
 
-    def scene(self, index: int) -> list[Sample]:
+    def draw(self, index: int):
+        """Scene `index`'s settled objects and rendered views: (layout, objects, T_world_object
+        poses (N, 4, 4), [(view name, `RenderedView`)])."""
         from semgrasp.sim.clutter_scene import scene_objects, settled_scene
-        from semgrasp.sim.grasp_labels import view_grasps
-        from semgrasp.sim.grasp_validation import validate_labels
 
         rng = np.random.default_rng([self.seed, index])
         layout = scene_layout(self.preset, index)
@@ -140,18 +159,30 @@ class SceneGenerator:
         )
         self.renderer.set_environment(rng)
         self.renderer.set_objects(objects, object_poses, rng)
+        views = [
+            (name, self.renderer.render(camera)) for name, camera in camera_poses(self.preset, rng)
+        ]
+        return layout, objects, object_poses, views
+
+    def scene(self, index: int) -> list[Sample]:
+        from semgrasp.sim.grasp_labels import view_grasps
+        from semgrasp.sim.grasp_validation import validate_labels
+
+        layout, objects, object_poses, views = self.draw(index)
         samples = []
-        for view_name, camera in camera_poses(self.preset, rng):
-            view = self.renderer.render(camera)
+        for view_name, view in views:
             validation = {}
             negatives = empty_grasps()
             if self.validate_grasps:
                 labels, trials = view_grasps(objects, object_poses, view, with_trials=True)
-                grasps, failed = validate_labels(objects, object_poses, labels, trials)
+                grasps, failed, dropped = validate_labels(
+                    objects, object_poses, labels, trials, view
+                )
                 negatives = np.concatenate([empty_grasps(), *failed])
                 validation = {
-                    "grasp_trials": int(sum(len(g) for g in labels)),
+                    "grasp_trials": int(sum(len(g) for g in grasps) + sum(len(g) for g in failed)),
                     "grasp_successes": int(sum(len(g) for g in grasps)),
+                    "grasps_dropped": dropped,
                 }
             else:
                 grasps = view_grasps(objects, object_poses, view)
@@ -246,6 +277,7 @@ def _write_scene(index: int) -> list[tuple[str, dict[str, Any]]]:
         part["grasps"] = int(sum(len(i.grasps) for i in sample.instances))
         part["negative_grasps"] = len(sample.negative_grasps)
         part["grasp_trials"] = sample.meta.get("grasp_trials", 0)
+        part["grasps_dropped"] = sample.meta.get("grasps_dropped", 0)
         parts.append((sample.stem, part))
     return parts
 
@@ -265,6 +297,7 @@ class SynthSummary:
     validate_grasps: bool = False
     grasp_trials: int = 0
     negative_grasps: int = 0
+    grasps_dropped: int = 0  # labels past the cap per object, not executed (validation)
 
     def to_json(self) -> dict[str, Any]:
         return asdict(self)
@@ -375,8 +408,16 @@ def _generate(
         "preview": preview,
     }
     parts: list[tuple[str, dict[str, Any]]] = []
+    # validation executes labels in PhysX, whose outcomes at the edge of success can differ
+    # with the state of the process: always in fresh worker processes, which agree
     scene_parts = parallel_map(
-        _write_scene, indices, workers=workers, state=state, spawn=True, backend=backend
+        _write_scene,
+        indices,
+        workers=workers,
+        state=state,
+        spawn=True,
+        backend=backend,
+        fresh=validate_grasps,
     )
     for done, one_scene in enumerate(scene_parts, start=1):
         parts.extend(one_scene)
@@ -406,6 +447,7 @@ def _generate(
         validate_grasps=validate_grasps,
         grasp_trials=sum(p["grasp_trials"] for _, p in parts),
         negative_grasps=sum(p["negative_grasps"] for _, p in parts),
+        grasps_dropped=sum(p.get("grasps_dropped", 0) for _, p in parts),
     )
     record = {"kind": "synth", **summary.to_json(), "preset_spec": asdict(spec), **(record or {})}
     atomic_write_text(out / "synth.json", json.dumps(record, indent=2) + "\n")

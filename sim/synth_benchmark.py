@@ -24,12 +24,22 @@ from semgrasp.sim.synth import PRESETS, generate
 
 TARGET_FIRST_SCENE_S = 1.5
 TARGET_SCENES_PER_S = 8.0
+TARGET_FIRST_PICTURE_S = 1.5  # a fresh process's first picture, empty shader cache (#27)
+
+# (name in the record, camera shader pack, shader cache): the default pack first-ever and
+# cached, then SAPIEN's own pack (clutter-v1's) cached, for comparison
+STARTS = (
+    ("first_ever", "forward", "empty"),
+    ("cached", "forward", "warm"),
+    ("sapien_default_cached", "default", "warm"),
+)
 
 
 def renderer_start(size: tuple[int, int] = (320, 240)) -> dict[str, Any]:
-    """Seconds of a fresh process's renderer start (`size` (width, height)), first-ever
-    (empty shader cache) and cached: ``{"first_ever": {...}, "cached": {...}}`` with each
-    process's wall time and its first frame's (`first_frame_s`, import and scene included)."""
+    """Seconds of a fresh process's renderer start (`size` (width, height)) for each of
+    `STARTS`: ``{"first_ever": {...}, "cached": {...}, "sapien_default_cached": {...}}`` with
+    each process's wall time and its first frame's (`first_frame_s`, import and scene
+    included)."""
     import json
     import os
     import subprocess
@@ -41,9 +51,10 @@ def renderer_start(size: tuple[int, int] = (320, 240)) -> dict[str, Any]:
     with tempfile.TemporaryDirectory(prefix="semgrasp-render-cache-") as cache:
         env = {k: v for k, v in os.environ.items() if k not in MESA_VARIABLES}
         env[ROOT_VARIABLE] = cache
-        command = [sys.executable, "-m", "semgrasp.sim.render_probe", "--frames", "0"]
-        command += ["--width", str(size[0]), "--height", str(size[1])]
-        for name in ("first_ever", "cached"):
+        base = [sys.executable, "-m", "semgrasp.sim.render_probe", "--frames", "0"]
+        base += ["--width", str(size[0]), "--height", str(size[1])]
+        for name, shader, _ in STARTS:
+            command = [*base, "--shader", shader]
             started = time.perf_counter()
             done = subprocess.run(command, env=env, capture_output=True, text=True)
             wall = time.perf_counter() - started
@@ -53,6 +64,7 @@ def renderer_start(size: tuple[int, int] = (320, 240)) -> dict[str, Any]:
                 "ok": probe.get("ok", False),
                 "process_s": round(wall, 3),
                 "first_frame_s": probe.get("first_frame_s"),
+                "shader": shader,
                 "error": probe.get("error"),
             }
     return result
@@ -109,12 +121,16 @@ def run_synth_benchmark(
         "first_scene_s": TARGET_FIRST_SCENE_S,
         "scenes_per_s": TARGET_SCENES_PER_S,
         "workers": 1,
+        "first_picture_s": TARGET_FIRST_PICTURE_S,
     }
     met = None
     if one is not None:
+        first = start["first_ever"]
         met = {
             "first_scene_s": one["first_scene_s"] <= TARGET_FIRST_SCENE_S,
             "scenes_per_s": one["scenes_per_s"] >= TARGET_SCENES_PER_S,
+            "first_picture_s": bool(first["ok"])
+            and first["first_frame_s"] <= TARGET_FIRST_PICTURE_S,
         }
     return {
         "objects": objects,
@@ -126,7 +142,8 @@ def run_synth_benchmark(
         "targets": targets,
         "meets_targets": met,
         "notes": "first_scene_s includes the worker's renderer start; renderer_start.cached "
-        "is that start alone with a warm shader cache. On a software Vulkan driver (lavapipe) "
-        "most of it is SAPIEN computing its BRDF lookup table on the device at the first "
-        "frame, which no cache holds (docs/synthetic-data.md).",
+        "is that start alone with a warm shader cache, first_ever with an empty one (both "
+        "with semgrasp's forward shader pack); sapien_default_cached is SAPIEN's default "
+        "pack, which on a software Vulkan driver (lavapipe) spends seconds computing its "
+        "BRDF lookup table at the first frame (docs/synthetic-data.md).",
     }

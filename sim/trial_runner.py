@@ -41,19 +41,37 @@ def shard_indices(trials: int, shard: tuple[int, int]) -> list[int]:
     return list(range(index, trials, count))
 
 
-def worker_robot(size: tuple[int, int], fovy: float, mount: np.ndarray, hand_eye: np.ndarray):
-    """This process's `EyeInHandRobot` (its renderer is made on first use and kept: each
-    worker process renders with its own SAPIEN scene, none made before the workers start)."""
+def worker_robot(
+    size: tuple[int, int],
+    fovy: float,
+    mount: np.ndarray,
+    hand_eye: np.ndarray,
+    shader: str = "forward",
+):
+    """This process's `EyeInHandRobot` (its renderer, with camera shader pack `shader`, is made
+    on first use and kept: each worker process renders with its own SAPIEN scene, none made
+    before the workers start)."""
     from semgrasp.core.parallel import worker_state
     from semgrasp.sim.clutter_scene import ClutterRenderer
     from semgrasp.sim.robot import EyeInHandRobot
 
     state = worker_state()
-    key = (tuple(size), float(fovy))
+    key = (tuple(size), float(fovy), shader)
     if state.get("renderer_key") != key:
-        state["renderer"] = ClutterRenderer(size[0], size[1], fovy)
+        state["renderer"] = ClutterRenderer(size[0], size[1], fovy, shader)
         state["renderer_key"] = key
     return EyeInHandRobot(state["renderer"], mount, hand_eye)
+
+
+def settings_robot(settings: Any, hand_eye: Any):
+    """`worker_robot` for a trials' settings dataclass (its `size`, `fovy_deg` and `shader`)
+    with the default mount and the hand-eye estimate `hand_eye` (4×4)."""
+    import math
+
+    from semgrasp.sim.robot import DEFAULT_MOUNT
+
+    fovy = math.radians(settings.fovy_deg)
+    return worker_robot(settings.size, fovy, DEFAULT_MOUNT, np.array(hand_eye), settings.shader)
 
 
 def run_trials(
@@ -130,6 +148,28 @@ def merge_records(
     merged.update(summarise(trials))
     merged["trials"] = trials
     return merged
+
+
+def outcome_agreement(first: dict[str, Any], second: dict[str, Any]) -> dict[str, Any]:
+    """How many trials two records of the same trials (kind, method, seed) end alike: each
+    trial's ``outcome`` (grasp trials) or ``success`` (viewpoint trials), matched by index.
+    Returns ``trials`` (indices in both), ``agree``, ``share`` (agree / trials) and
+    ``differ`` ([index, first outcome, second outcome] for each that does not)."""
+    for key in ("kind", "method", "seed"):
+        if first.get(key) != second.get(key):
+            raise SemgraspError(f"the records differ in {key!r}: not the same trials")
+
+    def outcome(trial: dict[str, Any]) -> Any:
+        return trial.get("outcome", trial.get("success"))
+
+    ours = {t["index"]: outcome(t) for t in first["trials"]}
+    theirs = {t["index"]: outcome(t) for t in second["trials"]}
+    shared = sorted(set(ours) & set(theirs))
+    if not shared:
+        raise SemgraspError("the records share no trial index: nothing to compare")
+    differ = [[i, ours[i], theirs[i]] for i in shared if ours[i] != theirs[i]]
+    agree = len(shared) - len(differ)
+    return {"trials": len(shared), "agree": agree, "share": agree / len(shared), "differ": differ}
 
 
 def value_stats(values: list[float]) -> dict[str, float | None]:

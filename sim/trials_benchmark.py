@@ -31,10 +31,13 @@ def run_trials_benchmark(
     seed: int = 0,
     method_options: dict[str, Any] | None = None,
     backend: Backend = LOCAL,
+    scenes: str | None = None,
 ) -> dict[str, Any]:
     """Time the trials of each method with each worker count; `size` is (width, height).
     `method_options` (models) go to the methods that take them; each method's models default
-    to the zoo's."""
+    to the zoo's. With `scenes` (a file of `semgrasp sim scenes`), the trials start from its
+    stored scenes (no settling, no target draw), as ``sim grasp --scenes`` runs them; its
+    size and seed replace `size` and `seed`."""
     from semgrasp.pipelines.methods import METHODS, build_method, option_flag
     from semgrasp.sim.grasp_trials import GraspSettings, run_grasp_trials
 
@@ -48,6 +51,14 @@ def run_trials_benchmark(
             )
 
     settings = GraspSettings(size=size)
+    scene_set, scenes_from = None, None
+    if scenes is not None:
+        from semgrasp.sim.benchmark import trial_scenes
+        from semgrasp.sim.grasp_scenes import read_scene_set
+
+        scene_set = read_scene_set(*trial_scenes(scenes))
+        scenes_from = {"file": str(scenes), "sha256": scene_set.sha256}
+        size, seed = tuple(scene_set.settings["size"]), scene_set.seed
     runs = []
     for method in methods:
         for count in workers:
@@ -67,6 +78,8 @@ def run_trials_benchmark(
                 },
                 figure_trials=0,
                 progress=lambda done, total, stamps=finished: stamps.append(time.perf_counter()),
+                scene_set=scene_set,
+                scenes_from=scenes_from,
             )
             wall = time.perf_counter() - start
             median = record["trial_s"]["median"]
@@ -90,6 +103,7 @@ def run_trials_benchmark(
         "trials": trials,
         "size": list(size),
         "seed": seed,
+        "scenes": scenes_from,
         "backend": backend.name,
         "runs": runs,
         "speedup": _speedups(runs),
@@ -101,9 +115,9 @@ def run_trials_benchmark(
         "meets_targets": _met(runs),
         "notes": "wall_s: the whole call (calibration, workers' start, trials); trials_wall_s: "
         "the trials alone as the sim record times them; steady_trials_per_minute: workers × "
-        "60 / median_trial_s. A worker's first trial includes its "
-        "renderer start (on lavapipe mostly SAPIEN's BRDF lookup table, ~6 s) and its models' "
-        "loading; a trial is mostly physics (settling the clutter, the gripper's motion).",
+        "60 / median_trial_s. A worker's first trial includes its renderer start and its "
+        "models' loading; a trial is mostly physics (settling the clutter unless the scenes "
+        "are stored, the target draw's rehearsals, the gripper's motion).",
     }
 
 

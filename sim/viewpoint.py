@@ -35,6 +35,7 @@ Decisions where the paper is silent (docs/simulation.md gives the reasons):
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -49,8 +50,9 @@ class ViewpointMove:
     `phase`: ``"border"`` (objects on the border: move towards `target`, equation 10),
     ``"centring"`` (none on the border: move towards the optimal pixel point, equation 9),
     ``"final"`` (centred within the tolerance: stop), ``"empty"`` (no object pixel: the
-    strategy is undefined, assumption 2 of the paper is violated) or ``"surrounded"`` (every
-    border pixel is an object: no direction, assumption 1 is violated). `direction`: unit
+    strategy is undefined, assumption 2 of the paper is violated), ``"surrounded"`` (every
+    border pixel is an object: no direction, assumption 1 is violated) or ``"blocked"`` (the
+    bounded rule only: no centring move keeps every object in view). `direction`: unit
     (2,) move direction in image coordinates (x right, y down) or None; `target`: the point
     (x, y) the camera moves towards (pixels) or None; `centre`: the image centre (pixels);
     `optimal`: the optimal pixel point when it was computed, else None; `distance`: pixels
@@ -208,9 +210,68 @@ def default_tolerance(shape: tuple[int, int]) -> float:
     return 0.05 * min(shape)
 
 
-def plan_move(semantic: np.ndarray, tolerance: float | None = None) -> ViewpointMove:
+RULES = ("paper", "bounded")  # the centring rule: the paper's, or bounded by the view's border
+
+
+def default_margin(shape: tuple[int, int]) -> float:
+    """The default border margin of the bounded centring move: 2 % of the shorter side."""
+    return 0.02 * min(shape)
+
+
+def bounded_centring(
+    mask: np.ndarray,
+    offset: np.ndarray,
+    margin: float,
+    depth: np.ndarray | None = None,
+) -> np.ndarray:
+    """The camera move `offset` (2,) (pixels, x right, y down) with each component cut so
+    that every object pixel of `mask` stays at least `margin` pixels inside the image.
+
+    A camera move of c pixels along an axis shifts the picture by −c at the reference depth
+    (the median depth of the object pixels, which the move is turned into metres at); a
+    pixel at depth z shifts by c · z_ref / z (nearer surfaces move further), so with `depth`
+    (H×W metres) each pixel's shift is scaled so. The axes are cut independently: an object
+    near the bottom edge stops the vertical part of a move, not its horizontal part."""
+    height, width = mask.shape
+    ys, xs = np.nonzero(mask)
+    scale = np.ones(len(xs))
+    if depth is not None:
+        z = np.asarray(depth, np.float64)[ys, xs]
+        valid = np.isfinite(z) & (z > 0)
+        if valid.any():
+            reference = float(np.median(z[valid]))
+            scale = np.where(valid, reference / np.where(valid, z, 1.0), 1.0)
+    bounded = np.asarray(offset, np.float64).copy()
+    for axis, coords, size in ((0, xs, width), (1, ys, height)):
+        part = bounded[axis]
+        if abs(part) < 1e-9 or not len(coords):
+            continue
+        # the picture moves towards low coordinates when the camera moves towards high ones
+        room = coords - margin if part > 0 else size - 1 - margin - coords
+        allowed = max(float(np.min(room / scale)), 0.0)
+        bounded[axis] = math.copysign(min(abs(part), allowed), part)
+    return bounded
+
+
+def plan_move(
+    semantic: np.ndarray,
+    tolerance: float | None = None,
+    *,
+    rule: str = "paper",
+    margin: float | None = None,
+    depth: np.ndarray | None = None,
+) -> ViewpointMove:
     """The strategy's decision on `semantic` (module docstring); `tolerance` in pixels
-    (default `default_tolerance`)."""
+    (default `default_tolerance`).
+
+    `rule` ``"paper"`` is the paper's strategy. ``"bounded"`` (not the paper's) cuts a
+    centring move by `bounded_centring` (`margin` pixels, default `default_margin`; `depth`
+    the view's depth map, metres), so centring never pushes an object that is in view onto
+    the border — where the paper's rule then moves back, and the two moves can alternate
+    for ever; a centring move that cannot go a pixel without doing so is ``"blocked"`` (the
+    objects span the view: no centred view holds them all)."""
+    if rule not in RULES:
+        raise ValueError(f"rule must be one of {', '.join(RULES)}, not {rule!r}")
     mask = binarise(semantic)
     height, width = mask.shape
     centre = np.array([(width - 1) / 2.0, (height - 1) / 2.0])
@@ -233,6 +294,13 @@ def plan_move(semantic: np.ndarray, tolerance: float | None = None) -> Viewpoint
     move = towards("centring", optimal, optimal)
     if move.distance <= tolerance or move.direction is None:
         return ViewpointMove("final", None, optimal, centre, optimal, move.distance)
+    if rule == "bounded":
+        margin = default_margin(mask.shape) if margin is None else float(margin)
+        offset = bounded_centring(mask, optimal - centre, margin, depth)
+        length = float(np.linalg.norm(offset))
+        if length < 1.0:
+            return ViewpointMove("blocked", None, optimal, centre, optimal, move.distance)
+        return ViewpointMove("centring", offset / length, centre + offset, centre, optimal, length)
     return move
 
 

@@ -7,17 +7,25 @@ One trial (`viewpoint_trial`), after the main paper's section IV-C and Fig. 8:
    they spread into a loose group (the ``discrete`` layout places fewer than half of them
    apart on a square that fits one view, so it is not used). The camera's turn about the
    vertical is drawn once and kept. Assumption 1 of the paper (the objects fit in the field
-   of view) is checked by rendering from above the objects' centre at that turn: a scene
-   where an object still touches the border there is drawn again (up to 10 times).
+   of view), and more: that a view the trial counts as a success exists (`_goal_view`: from
+   above the objects' centre, full centring moves on the true semantics reach a view with
+   every object whole and the optimal pixel point centred). A scene without one is drawn
+   again (up to 10 times; ``scene_draws`` in the record): when the optimal point is off the
+   group's middle, centring on it can push an outlying object out, and no strategy could
+   succeed.
 2. Start: the camera at `camera_height`, displaced `start_offset` metres in a random
    direction, redrawn until the view cuts some objects and shows others whole (assumption 2:
    at least one object fully in view — seen and off the border — and at least one not).
 3. Loop (at most `max_steps` moves): observe → semantic image (the simulator's ground truth,
-   or a segmentation model's prediction) → `plan_move`. A ``border`` move goes `step` metres;
-   a ``centring`` move goes the pixel distance to the optimal point turned into metres at the
-   median depth of the object pixels, at most `step`. The move is a displacement in the
-   camera's image plane, turned into a tool motion through the hand-eye estimate (equation
-   15, `EyeInHandRobot.camera_motion`), kept at the start height.
+   or a segmentation model's prediction) → `plan_move` under `ViewpointSettings.rule`
+   (``bounded`` by default: a centring move stops short of pushing any object in view onto
+   the border, `semgrasp.sim.viewpoint.bounded_centring`; ``paper``: the paper's rule,
+   whose centring and border moves can alternate for ever). A ``border`` move goes `step`
+   metres; a ``centring`` move goes the pixel distance to the optimal point (or to the
+   bound) turned into metres at the median depth of the object pixels, at most `step`. The
+   move is a displacement in the camera's image plane, turned into a tool motion through
+   the hand-eye estimate (equation 15, `EyeInHandRobot.camera_motion`), kept at the start
+   height.
 4. Success: the strategy stopped (``final``) and, by the ground truth of the last view, every
    object is seen, none touches the border, and the optimal pixel point of the true
    semantic image is within the tolerance of the image centre.
@@ -61,6 +69,9 @@ class ViewpointSettings:
     max_steps: int = 25
     tolerance_px: float | None = None
     min_region_px: int = 0  # > 0: ignore segmented regions smaller than this (not the paper's)
+    rule: str = "bounded"  # the centring rule (`semgrasp.sim.viewpoint.RULES`): or "paper"
+    margin_px: float | None = None  # the bounded rule's border margin (None: 2 % of the side)
+    shader: str = "forward"  # the camera shader pack (`semgrasp.sim.clutter_scene.SHADERS`)
 
 
 def view_coverage(segmentation: np.ndarray, count: int) -> tuple[list[int], list[int]]:
@@ -116,6 +127,29 @@ def _start_view(robot, objects, poses, settings, yaw, rng) -> tuple[np.ndarray, 
     return pose, False
 
 
+def _goal_view(robot, count: int, settings: ViewpointSettings, pose: np.ndarray):
+    """A tool pose near `pose` whose view the trial would count as a success (every object
+    seen whole, none on the border, the true optimal pixel point within the tolerance of the
+    centre), found by up to 8 full centring moves on the true semantics with the camera
+    teleported; None when there is none (the objects do not fit in a centred view: no
+    strategy could succeed on the scene)."""
+    for _ in range(8):
+        robot.teleport(pose)
+        observation = robot.observe()
+        move = plan_move(observation.semantic, settings.tolerance_px)
+        if move.phase == "final":
+            full, _ = view_coverage(observation.segmentation, count)
+            return pose if len(full) == count else None
+        if move.phase != "centring":
+            return None
+        depths = observation.depth[binarise(observation.semantic) & (observation.depth > 0)]
+        metres = move.distance * float(np.median(depths)) / float(observation.K[0, 0])
+        height = pose[2, 3]
+        pose = robot.camera_motion(pose, np.array([*move.direction, 0.0]) * metres)
+        pose[2, 3] = height
+    return None
+
+
 def viewpoint_trial(
     index: int,
     seed: int,
@@ -134,7 +168,9 @@ def viewpoint_trial(
     start = time.perf_counter()
     rng = np.random.default_rng([seed, index])
     yaw = rng.uniform(-math.pi, math.pi)  # the camera's turn about the vertical, kept throughout
-    for _ in range(10):  # assumption 1: the objects fit in one view (at that turn)
+    draws = 0
+    while draws < 10:  # assumption 1 and a goal: the objects fit in a centred view
+        draws += 1
         count = int(rng.integers(settings.objects[0], settings.objects[1] + 1))
         objects, poses = settled_scene(
             scene_objects(catalogue, count, rng),
@@ -143,11 +179,9 @@ def viewpoint_trial(
             spawn_radius=settings.spawn_radius,
         )
         centre = poses[:, :2, 3].mean(axis=0)
-        robot.load_scene(
-            objects, poses, home_pose(centre, settings.camera_height, robot.hand_eye, yaw), rng
-        )
-        full, _ = view_coverage(robot.observe().segmentation, len(objects))
-        if len(full) == len(objects):
+        above = home_pose(centre, settings.camera_height, robot.hand_eye, yaw)
+        robot.load_scene(objects, poses, above, rng)
+        if _goal_view(robot, len(objects), settings, above) is not None:
             break
     start_pose, valid = _start_view(robot, objects, poses, settings, yaw, rng)
     robot.load_scene(objects, poses, start_pose, rng)
@@ -159,7 +193,13 @@ def viewpoint_trial(
     for step in range(settings.max_steps + 1):
         semantic = observation.semantic if segment is None else segment(observation.rgb)
         semantic = drop_small_regions(semantic, settings.min_region_px)
-        move = plan_move(semantic, tolerance)
+        move = plan_move(
+            semantic,
+            tolerance,
+            rule=settings.rule,
+            margin=settings.margin_px,
+            depth=observation.depth,
+        )
         phases.append(move.phase)
         views.append((observation.rgb, move))
         if move.direction is None or step == settings.max_steps:
@@ -185,6 +225,7 @@ def viewpoint_trial(
         "index": index,
         "objects": len(objects),
         "start_valid": valid,
+        "scene_draws": draws,
         "success": bool(success),
         "steps": moves,
         "path_m": path,
@@ -225,8 +266,7 @@ def summarise(trials: list[dict[str, Any]]) -> dict[str, Any]:
 def _viewpoint_worker(index: int) -> dict[str, Any]:
     from semgrasp.core.parallel import worker_state
     from semgrasp.datasets.catalogue import load_catalogue
-    from semgrasp.sim.robot import DEFAULT_MOUNT
-    from semgrasp.sim.trial_runner import worker_robot
+    from semgrasp.sim.trial_runner import settings_robot
 
     state = worker_state()
     settings: ViewpointSettings = state["settings"]
@@ -239,9 +279,7 @@ def _viewpoint_worker(index: int) -> dict[str, Any]:
                 if state["segmenter"]
                 else None
             )
-    robot = worker_robot(
-        settings.size, math.radians(settings.fovy_deg), DEFAULT_MOUNT, np.array(state["hand_eye"])
-    )
+    robot = settings_robot(settings, state["hand_eye"])
     return viewpoint_trial(
         index,
         state["seed"],

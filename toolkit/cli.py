@@ -63,6 +63,11 @@ COMMANDS: tuple[Command, ...] = (
     Command("bench compare", "semgrasp.commands.bench_compare", "two models timed alternately"),
     Command("bench synth", "semgrasp.commands.bench_synth", "scenes per second of semgrasp synth"),
     Command(
+        "bench labels",
+        "semgrasp.commands.bench_labels",
+        "validated grasp labels that execute again, nudged",
+    ),
+    Command(
         "bench trials",
         "semgrasp.commands.bench_trials",
         "grasp trials per minute per method, 1 and 2 workers",
@@ -71,7 +76,9 @@ COMMANDS: tuple[Command, ...] = (
     Command("sim viewpoint", "semgrasp.commands.sim_viewpoint", "viewpoint-adjustment trials"),
     Command("sim grasp", "semgrasp.commands.sim_grasp", "task-oriented grasp trials in SAPIEN"),
     Command("sim calibrate", "semgrasp.commands.sim_calibrate", "hand-eye calibration, AX = XB"),
+    Command("sim scenes", "semgrasp.commands.sim_scenes", "store grasp trials' start states"),
     Command("sim merge", "semgrasp.commands.sim_merge", "merge the records of trial shards"),
+    Command("sim agree", "semgrasp.commands.sim_agree", "how many trials two runs end alike"),
     Command("train grasp", "semgrasp.commands.train_grasp", "train GR-ConvNet / GG-CNN"),
     Command("eval grasp", "semgrasp.commands.eval_grasp", "rectangle-metric accuracy per fold"),
     Command(

@@ -109,6 +109,23 @@ def demo_steps(out: Path, profile: DemoProfile, seed: int = 0) -> list[DemoStep]
         ]
 
     sim = ["--seed", str(seed), "--workers", str(profile.workers), "--quiet"]
+
+    def grasp_trials(preset: str) -> list[str]:
+        """clutter-v2's stored trial scenes for `preset` and the seed (the same trials on every
+        machine), or, for a seed it has none of, trials drawn here."""
+        from semgrasp.sim.benchmark import load_benchmark
+
+        stored = f"{preset}-s{seed}"
+        if stored in load_benchmark("clutter-v2").trials:
+            return [
+                "--scenes",
+                f"clutter-v2:{stored}",
+                "--workers",
+                str(profile.workers),
+                "--quiet",
+            ]
+        return ["--preset", preset, *sim]
+
     steps = [
         DemoStep("doctor", ["doctor", "--json", str(runs / "doctor.json")]),
         DemoStep("check the model zoo (sha256, loading)", ["zoo", "verify"]),
@@ -220,16 +237,15 @@ def demo_steps(out: Path, profile: DemoProfile, seed: int = 0) -> list[DemoStep]
         steps.append(
             DemoStep(
                 f"simulated grasp trials: {method}",
-                ["sim", "grasp", "--method", method, "--trials", str(profile.grasp_trials), *sim]
-                + ["--out", str(runs / f"sim-grasp-{method}.json")],
+                ["sim", "grasp", "--method", method, "--trials", str(profile.grasp_trials)]
+                + [*grasp_trials("dense"), "--out", str(runs / f"sim-grasp-{method}.json")],
             )
         )
     steps.append(
         DemoStep(
             "simulated grasp trials: mask-grcnn on stacked scenes",
-            ["sim", "grasp", "--method", "mask-grcnn", "--preset", "stacked"]
-            + ["--trials", str(profile.grasp_trials), *sim]
-            + ["--out", str(runs / "sim-grasp-mask-grcnn-stacked.json")],
+            ["sim", "grasp", "--method", "mask-grcnn", "--trials", str(profile.grasp_trials)]
+            + [*grasp_trials("stacked"), "--out", str(runs / "sim-grasp-mask-grcnn-stacked.json")],
         )
     )
     steps.append(

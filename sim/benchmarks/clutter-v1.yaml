@@ -20,6 +20,7 @@ preset:
   oblique_elevation: [55.0, 75.0]
   oblique_distance: [0.4, 0.5]
   fovy_deg: 50.0
+  shader: default      # SAPIEN's camera shaders (semgrasp's default is its forward pack)
 splits:
   train: {scenes: [0, 360], views: [t, o1]}
   test_iw: {scenes: [0, 360], views: [o2], kind: image}

@@ -56,6 +56,36 @@ def test_sim_merge_refuses_a_file_that_is_not_a_record(tmp_path, capsys, text, m
     assert capsys.readouterr().err == f"semgrasp sim merge: error: {bad}: {message}\n"
 
 
+def _trial_record(path, outcomes, **fields):
+    from semgrasp.core.records import make_record, write_record
+
+    trials = [{"index": i, "outcome": o, "success": o == "success"} for i, o in outcomes]
+    fields = {"method": "oracle", "seed": 0, **fields}
+    write_record(path, make_record("sim.grasp", trials=trials, **fields))
+    return str(path)
+
+
+def test_sim_agree_counts_the_trials_that_end_alike(tmp_path, capsys):
+    a = _trial_record(tmp_path / "a.json", [(0, "success"), (1, "collision"), (2, "success")])
+    b = _trial_record(tmp_path / "b.json", [(0, "success"), (1, "success"), (3, "success")])
+    out = tmp_path / "agree.json"
+    assert main(["sim", "agree", a, b, "--out", str(out)]) == 0
+    printed = capsys.readouterr().out
+    assert (
+        "1 of 2 trials end alike (50.0 %)" in printed and "trial 1: collision / success" in printed
+    )
+    record = json.loads(out.read_text())
+    assert record["kind"] == "sim.agreement" and record["differ"] == [[1, "collision", "success"]]
+    assert main(["sim", "agree", a, b, "--min-share", "0.98"]) == 1
+    assert main(["sim", "agree", a, a, "--min-share", "1"]) == 0
+    other = _trial_record(tmp_path / "c.json", [(0, "success")], seed=1)
+    assert main(["sim", "agree", a, other]) == 1
+    assert "the records differ in 'seed': not the same trials" in capsys.readouterr().err
+    apart = _trial_record(tmp_path / "d.json", [(9, "success")])
+    assert main(["sim", "agree", a, apart]) == 1
+    assert "share no trial index" in capsys.readouterr().err
+
+
 def _trials_without_times(record):
     drop = ("method_times",)
     return [
@@ -94,5 +124,41 @@ def test_sim_viewpoint_writes_record_and_figures(tmp_path):
     record = json.loads(out.read_text())
     assert record["kind"] == "sim.viewpoint" and record["trials_scored"] == 1
     trial = record["trials"][0]
-    assert {"success", "steps", "path_m", "trial_s", "phases"} <= set(trial)
+    assert {"success", "steps", "path_m", "trial_s", "phases", "scene_draws"} <= set(trial)
+    assert record["settings"]["rule"] == "bounded"
     assert (tmp_path / "viewpoint_views" / "trial_00000.png").is_file()
+    paper = tmp_path / "paper.json"
+    assert main([*arguments, "--rule", "paper", "--out", str(paper)]) == 0
+    assert json.loads(paper.read_text())["settings"]["rule"] == "paper"
+
+
+@pytest.mark.sim
+@pytest.mark.slow
+def test_sim_scenes_then_sim_grasp_from_them(tmp_path, capsys):
+    scenes = tmp_path / "scenes.json"
+    common = ["--trials", "2", "--objects", "4", "--quiet"]
+    assert main(["sim", "scenes", "--preset", "stacked", *common, "--out", str(scenes)]) == 0
+    printed = capsys.readouterr().out
+    assert "2 stacked scenes (seed 0)" in printed and "sha256" in printed
+    record_path = tmp_path / "grasp.json"
+    argv = ["sim", "grasp", "--scenes", str(scenes), *common, "--figures", "0"]
+    assert main([*argv, "--out", str(record_path)]) == 0
+    record = json.loads(record_path.read_text())
+    assert record["settings"]["preset"] == "stacked" and record["settings"]["objects"] == 4
+    assert record["scenes"]["file"] == str(scenes) and len(record["scenes"]["sha256"]) == 64
+    assert "on stacked (scenes" in capsys.readouterr().out
+    too_many = ["sim", "grasp", "--scenes", str(scenes), "--trials", "3", "--quiet"]
+    assert main([*too_many, "--out", str(tmp_path / "x.json")]) == 1
+    assert "--trials 3: the scene set holds 2 trials" in capsys.readouterr().err
+    assert not (tmp_path / "x.json").exists()
+
+
+@pytest.mark.parametrize(
+    "arguments",
+    [["--rule", "paper", "--margin", "3"], ["--margin", "-1"]],
+)
+def test_sim_viewpoint_refuses_a_margin_it_cannot_use(tmp_path, capsys, arguments):
+    out = tmp_path / "viewpoint.json"
+    assert main(["sim", "viewpoint", "--trials", "1", *arguments, "--out", str(out)]) != 0
+    assert "--margin: pixels, at least 0, with --rule bounded" in capsys.readouterr().err
+    assert not out.exists()

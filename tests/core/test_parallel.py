@@ -43,3 +43,22 @@ def test_auto_stays_in_process_where_a_fork_is_not_safe(monkeypatch):
     assert parallel.resolve_workers("auto", 1000) == 1
     assert parallel.resolve_workers("auto", 1000, spawn=True) == 4
     assert parallel.resolve_workers(2, 1000) == 2  # asked for: as asked
+
+
+def _pid(_item):
+    import os
+
+    return os.getpid()
+
+
+def test_fresh_work_runs_in_a_spawned_process_even_with_one_worker(monkeypatch):
+    import os
+    from pathlib import Path
+
+    # the spawned worker imports this module (tests.core.test_parallel) to find `_pid`
+    monkeypatch.syspath_prepend(str(Path(__file__).resolve().parents[2]))
+
+    kept = list(parallel.parallel_map(_pid, [0, 1], workers=1, state={}, spawn=True))
+    assert kept == [os.getpid()] * 2  # one worker: this process
+    fresh = list(parallel.parallel_map(_pid, [0, 1], workers=1, state={}, spawn=True, fresh=True))
+    assert len(set(fresh)) == 1 and fresh[0] != os.getpid()

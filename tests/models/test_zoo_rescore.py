@@ -37,3 +37,21 @@ def test_the_rescore_command_agrees(test_slice, capsys):
     names = [e.name for e in zoo_entries(DEFAULT_ZOO)][:2]
     assert main(["zoo", "rescore", "--data", str(test_slice), "--models", ",".join(names)]) == 0
     assert f"{len(names)} of {len(names)} models match their records" in capsys.readouterr().out
+
+
+def test_rescore_on_data_without_records_prints_what_it_measured(test_slice, tmp_path, capsys):
+    import json
+    import shutil
+
+    from semgrasp.cli import main
+
+    other = tmp_path / "other"
+    shutil.copytree(test_slice, other)
+    synth = json.loads((other / "synth.json").read_text())
+    synth["benchmark"]["name"] = "clutter-vX"
+    (other / "synth.json").write_text(json.dumps(synth))
+    name = zoo_entries(DEFAULT_ZOO)[0].name
+    assert main(["zoo", "rescore", "--data", str(other), "--models", name]) == 1
+    printed = capsys.readouterr().out
+    assert f"FAILED  {name}: no record for clutter-vX/test[:4]" in printed
+    assert "measured: " in printed and "n " in printed.split("measured: ")[1]

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import pytest
 
@@ -31,6 +32,34 @@ def test_clutter_v1_is_shipped_with_disjoint_scene_splits():
     assert sets["test_iw"] == ["clutter-v1_00000_o2", "clutter-v1_00359_o2"]
     assert sets["val"] == [f"clutter-v1_00360_{v}" for v in ("o1", "o2", "t")]
     assert sets["test"] == [f"clutter-v1_00400_{v}" for v in ("o1", "o2", "t")]
+
+
+def test_clutter_v2_validates_its_labels_shows_start_views_and_stores_its_trials():
+    from semgrasp.sim.benchmark import trial_scenes
+    from semgrasp.sim.grasp_scenes import read_scene_set
+
+    bench = load_benchmark("clutter-v2")
+    assert bench.version == 2 and bench.validate_grasps and bench.preset.shader == "forward"
+    v1 = load_benchmark("clutter-v1")
+    assert not v1.validate_grasps and not v1.trials and v1.preset.shader == "default"
+    assert "validate_grasps" not in v1.to_json()  # v1's definition reads as it always did
+    train, val, test = (set(bench.splits[s].scenes()) for s in ("train", "val", "test"))
+    assert not (train & val or train & test or val & test)
+    assert len(train) >= 4 * len(v1.splits["train"].scenes())
+    for split in ("train", "val", "test"):  # the viewpoint trials' start views
+        assert "s1" in bench.splits[split].views
+    assert set(bench.splits["test_iw"].scenes()) <= train
+    assert not set(bench.splits["test_iw"].views) & set(bench.splits["train"].views)
+    assert set(bench.trials) == {"dense-s0", "dense-s1", "stacked-s0", "stacked-s1"}
+    for name, trial in bench.trials.items():
+        path, sha256 = trial_scenes(f"clutter-v2:{name}")
+        assert path == trial.path() and sha256 == trial.sha256
+        scenes = read_scene_set(path, sha256)  # the shipped file has the definition's hash
+        assert len(scenes.scenes) == 200 and scenes.seed == int(name[-1])
+        assert scenes.settings["preset"] == name.split("-")[0]
+    with pytest.raises(SemgraspError, match="no trial set 'nope'"):
+        trial_scenes("clutter-v2:nope")
+    assert trial_scenes("my/scenes.json") == (Path("my/scenes.json"), None)
 
 
 def test_unknown_and_broken_definitions_are_clear_errors(tmp_path):

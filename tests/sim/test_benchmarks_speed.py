@@ -21,14 +21,21 @@ def test_bench_synth_records_rates_start_up_and_targets(tmp_path, capsys):
     (run,) = record["runs"]
     assert run["workers"] == 1 and run["scenes"] == 2 and 0 < run["first_scene_s"] <= run["wall_s"]
     start = record["renderer_start"]
-    assert start["first_ever"]["ok"] and start["cached"]["ok"]
-    for name in ("first_ever", "cached"):
+    assert set(start) == {"first_ever", "cached", "sapien_default_cached"}
+    for name, shader in (("first_ever", "forward"), ("sapien_default_cached", "default")):
+        assert start[name]["ok"] and start[name]["shader"] == shader
         assert 0 < start[name]["first_frame_s"] < start[name]["process_s"]
-    assert record["targets"] == {"first_scene_s": 1.5, "scenes_per_s": 8.0, "workers": 1}
+    assert record["targets"] == {
+        "first_scene_s": 1.5,
+        "scenes_per_s": 8.0,
+        "workers": 1,
+        "first_picture_s": 1.5,
+    }
     met = record["meets_targets"]
     assert met["first_scene_s"] == (run["first_scene_s"] <= 1.5)
     assert met["scenes_per_s"] == (run["scenes_per_s"] >= 8.0)
-    assert "renderer start, cached shader cache" in capsys.readouterr().out
+    assert met["first_picture_s"] == (start["first_ever"]["first_frame_s"] <= 1.5)
+    assert "renderer start, forward shaders, cached" in capsys.readouterr().out
 
 
 def test_bench_trials_records_every_method_and_worker_count(tmp_path, capsys):
@@ -62,3 +69,16 @@ def test_bench_trials_refuses_a_model_no_method_uses(tmp_path, capsys):
     args = ["bench", "trials", "--methods", "oracle", "--segmenter", "zoo:x", "--out", str(out)]
     assert main(args) == 1
     assert "--segmenter: none of the methods oracle uses it" in capsys.readouterr().err
+
+
+def test_bench_trials_runs_from_a_shipped_trial_set(tmp_path):
+    from semgrasp.sim.benchmark import load_benchmark
+
+    out = tmp_path / "trials.json"
+    args = ["bench", "trials", "--methods", "oracle", "--trials", "2", "--workers", "1"]
+    assert main([*args, "--scenes", "clutter-v2:dense-s0", "--out", str(out)]) == 0
+    record = json.loads(out.read_text())
+    expected = load_benchmark("clutter-v2").trials["dense-s0"].sha256
+    assert record["scenes"] == {"file": "clutter-v2:dense-s0", "sha256": expected}
+    (run,) = record["runs"]
+    assert run["trials"] == 2 and run["successes"] == 2  # the oracle lifts both stored targets

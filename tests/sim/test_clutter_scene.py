@@ -150,3 +150,29 @@ def test_rendering_is_byte_identical(renderer):
     assert np.array_equal(views[0].depth, views[1].depth)
     assert np.array_equal(views[0].objects, views[1].objects)
     assert set(np.unique(views[0].objects)) <= set(range(len(objects) + 1))
+
+
+@pytest.mark.slow
+def test_the_forward_shaders_draw_what_sapiens_default_shaders_draw(renderer):
+    """The forward pack's lighting (ambient + Lambert + GGX, gamma 2.2) against SAPIEN's
+    default pack on a cluttered scene with textures: depth and segmentation are the same
+    rasterisation; colours within a few grey levels (a wrong normal transform, light
+    direction or gamma is tens of levels off)."""
+    from semgrasp.sim.clutter_scene import ClutterRenderer, settled_scene
+
+    assert renderer.shader == "forward"
+    sapien_default = ClutterRenderer(160, 120, math.radians(50), shader="default")
+    objects, rng = _objects(8, seed=4)
+    objects, poses = settled_scene(objects, "dense", rng)
+    views = []
+    for each in (renderer, sapien_default):
+        each.set_environment(np.random.default_rng(3))
+        each.set_objects(objects, poses, np.random.default_rng(3))
+        views.append(each.render(top_down((0.02, -0.01), 0.45, 0.7)))
+    forward, default = views
+    assert np.array_equal(forward.objects, default.objects)
+    np.testing.assert_allclose(forward.depth, default.depth, atol=1e-5)
+    difference = np.abs(forward.rgb.astype(int) - default.rgb.astype(int))
+    assert difference.mean() < 2.0 and np.percentile(difference, 99) <= 8
+    with pytest.raises(ValueError, match="shader must be one of forward, default"):
+        ClutterRenderer(16, 12, shader="trivial")

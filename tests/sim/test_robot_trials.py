@@ -1,6 +1,7 @@
 """The eye-in-hand robot in SAPIEN: observing, a scripted grasp, and seeded trials."""
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -12,6 +13,8 @@ from semgrasp.sim.grasp_trials import (
     FAILURES,
     GraspPlan,
     GraspSettings,
+    Rehearsal,
+    draw_target,
     execute_plan,
     grasp_trial,
     plan_grasp,
@@ -108,8 +111,93 @@ def test_lifting_a_box_of_another_class_is_the_wrong_object(robot):
     assert outcome["outcome"] == "wrong_object"
 
 
+def test_a_rehearsal_predicts_the_trial_and_leaves_the_scene_alone(robot):
+    home = robot.tool_pose.copy()
+    observation = robot.observe()
+    rehearsal = Rehearsal(robot, ON_TABLE, home, observation, GraspSettings())
+    truth = observation_truth(observation, "small_box")  # no rehearsal: the first label
+    grasp = OracleMethod()(observation.rgb, observation.depth, "small_box", truth).grasp
+    narrow = grasp.copy()
+    narrow[3] = 2.0  # 2 px apart: the fingers land on the box
+    assert rehearsal(grasp, "small_box") == "success" and rehearsal.executed == 1
+    assert rehearsal(grasp, "small_box") == "success" and rehearsal.executed == 1  # remembered
+    assert rehearsal(grasp, "can") == "wrong_object"
+    assert rehearsal(narrow, "small_box") == "collision"
+    assert rehearsal.outcome(narrow, "small_box") == "collision"
+    assert rehearsal.outcome(narrow + 1, "small_box") is None
+    # the robot's own scene was not touched: the trial then gives the rehearsed outcomes
+    assert np.array_equal(robot.tool_pose, home) and robot.steps == 0
+    for pixel_grasp, expected in ((grasp, "success"), (narrow, "collision")):
+        robot.load_physics([BOX], ON_TABLE, home)
+        outcome = execute_plan(
+            robot, plan_grasp(pixel_grasp, observation), "small_box", GraspSettings()
+        )
+        assert outcome["outcome"] == expected
+
+
+class _ScriptedRehearsal:
+    """Rehearses 'success' only on the labels of object `good`."""
+
+    def __init__(self, good):
+        self.good, self.calls = good, []
+        self.observation, self.robot = None, EyeInHandRobot(None)
+
+    def __call__(self, grasp, target_class):
+        self.calls.append(int(grasp[0]))
+        return "success" if int(grasp[0]) == self.good else "collision"
+
+
+def test_the_target_is_drawn_among_objects_with_a_grasp_that_executes(monkeypatch):
+    import semgrasp.sim.grasp_trials as trials
+
+    # object i's labels: i (no labels for object 3); at most `rehearsals` of them are tried
+    labels = [(0.1, np.full((4, 5), float(i))) for i in range(3)] + [(-np.inf, np.zeros((0, 5)))]
+    monkeypatch.setattr(trials, "oracle_labels", lambda observation, spec: labels)
+    objects = [BOX] * 4
+    settings = GraspSettings(rehearsals=2)
+    for seed in range(5):
+        rehearsal = _ScriptedRehearsal(good=1)
+        order = [int(i) for i in np.random.default_rng(seed).permutation([0, 1, 2, 3])]
+        index, rejected = draw_target(
+            [0, 1, 2, 3], objects, settings, np.random.default_rng(seed), rehearsal
+        )
+        assert index == 1 and rejected == order.index(1)
+        tried = [i for i in order[: order.index(1)] if i != 3]
+        assert rehearsal.calls == [i for i in tried for _ in range(2)] + [1]
+    assert draw_target(
+        [0, 2, 3], objects, settings, np.random.default_rng(0), _ScriptedRehearsal(1)
+    ) == (None, 3)
+    assert draw_target([], objects, settings, np.random.default_rng(0), _ScriptedRehearsal(1)) == (
+        None,
+        0,
+    )
+    seen = GraspSettings(targets="seen")
+    assert draw_target([0, 2], objects, seen, np.random.default_rng(0), None)[0] in (0, 2)
+
+
 def _without_times(result):
     return {k: v for k, v in result.items() if not k.endswith("_s") and k != "method_times"}
+
+
+def test_a_stored_scene_replays_its_trial_exactly(renderer, tmp_path):
+    import json
+
+    from semgrasp.sim.grasp_scenes import scene_from_json, scene_json
+    from semgrasp.sim.grasp_trials import draw_grasp_scene
+
+    settings = GraspSettings(objects=5, size=SIZE, hold_time=0.5)
+    catalogue = load_catalogue()
+    robot = EyeInHandRobot(renderer)
+    live = grasp_trial(1, 7, settings, OracleMethod(), robot, catalogue)
+    scene = draw_grasp_scene(1, 7, settings, robot, catalogue)
+    stored = scene_from_json(json.loads(json.dumps(scene_json(scene))))
+    replayed = grasp_trial(1, 7, settings, OracleMethod(), robot, catalogue, scene=stored)
+    assert _without_times(replayed) == _without_times(live)
+    assert live["target_object"] == scene.target_object and live["outcome"] == "success"
+    nudged = grasp_trial(
+        1, 7, replace(settings, perturbation=1e-6), OracleMethod(), robot, catalogue, scene=stored
+    )
+    assert nudged["target_object"] == live["target_object"]  # the same trial, nudged
 
 
 def test_a_grasp_trial_is_deterministic_for_a_seed(renderer):

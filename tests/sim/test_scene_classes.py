@@ -44,5 +44,5 @@ def test_sim_grasp_methods_are_checked_against_the_scenes_classes(tmp_path):
         build_method("mask-grcnn", options, scene_models(options, None))
     reordered = segmentation_checkpoint(tmp_path / "reversed.pt", REVERSED)
     options["segmenter"] = str(reordered)
-    with pytest.warns(ClassOrderNote, match="--segmenter"):
+    with pytest.warns(ClassOrderNote, match=f"the segmenter {reordered}"):
         build_method("mask-grcnn", options, scene_models(options, None))

@@ -122,3 +122,24 @@ def test_kfold_keeps_each_scene_in_one_fold_with_no_rule(dataset, tmp_path, caps
         assert val and not {scene(s) for s in train} & {scene(s) for s in val}
     assert json.loads(out.read_text())["object_disjoint"] is True
     capsys.readouterr()
+
+
+def test_offset_views_come_after_the_others_and_look_down_off_the_pile():
+    import math
+    from dataclasses import replace
+
+    from semgrasp.sim.synth import PRESETS, camera_poses
+
+    plain = PRESETS["dense"]
+    with_offsets = replace(plain, offset_views=2)
+    before = camera_poses(plain, np.random.default_rng(5))
+    after = camera_poses(with_offsets, np.random.default_rng(5))
+    # the views a preset had before are drawn exactly as before (v1 regenerates unchanged)
+    assert [name for name, _ in after] == ["t", "o1", "o2", "s1", "s2"]
+    for (name, pose), (same, again) in zip(before, after, strict=False):
+        assert name == same and np.array_equal(pose, again)
+    centre = before[0][1][:2, 3]  # the top-down view is above the scene's centre
+    for _, pose in after[3:]:
+        np.testing.assert_allclose(pose[:3, 2], [0.0, 0.0, -1.0], atol=1e-9)  # looking down
+        assert 0.5 <= pose[2, 3] <= 0.6
+        assert 0.10 <= math.dist(pose[:2, 3], centre) <= 0.22

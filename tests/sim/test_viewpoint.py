@@ -133,3 +133,36 @@ def test_geometric_median_when_the_optimum_is_a_data_point():
     # Four corners of a square: the centre, by symmetry.
     corners = np.array(list(itertools.product([0.0, 4.0], [0.0, 2.0])))
     assert geometric_median(corners) == pytest.approx([2.0, 1.0], abs=1e-6)
+
+
+def test_the_bounded_rule_never_pushes_an_object_onto_the_border():
+    from semgrasp.sim.viewpoint import bounded_centring
+
+    semantic = _image(40, 60)
+    semantic[18:22, 5:15] = 1  # a pile left of centre …
+    semantic[10:14, 52:56] = 2  # … and one object 4 px from the right border
+    paper = plan_move(semantic)
+    assert paper.phase == "centring" and paper.direction[0] < 0  # left, towards the pile
+    bounded = plan_move(semantic, rule="bounded", margin=1.0)
+    assert bounded.phase == "centring" and bounded.distance < paper.distance
+    # the camera moving left shifts the picture right: the outlier ends 1 px inside the border
+    ys, xs = np.nonzero(semantic)
+    shift = bounded.target - bounded.centre
+    assert xs.max() - shift[0] == pytest.approx(60 - 1 - 1.0)
+    # each axis is cut on its own: room on x does not stop an up/down move
+    assert bounded_centring(semantic > 0, np.array([0.0, 5.0]), 1.0) == pytest.approx([0, 5])
+    # nearer surfaces (a smaller depth) move further in the picture, and are cut sooner
+    depth = np.full(semantic.shape, 0.5)
+    depth[10:14, 52:56] = 0.25
+    near = bounded_centring(semantic > 0, paper.target - paper.centre, 1.0, depth)
+    assert abs(near[0]) == pytest.approx(abs(shift[0]) / 2, rel=0.05)
+
+
+def test_the_bounded_rule_stops_when_no_centring_move_keeps_every_object():
+    semantic = _image(40, 60)
+    semantic[18:22, 2:40] = 1  # spans the view from 2 px off the left border
+    semantic[18:22, 57:58] = 2  # and 2 px off the right one: no room either way
+    assert plan_move(semantic, rule="bounded", margin=3.0).phase == "blocked"
+    assert plan_move(semantic).phase == "centring"  # the paper's rule moves anyway
+    with pytest.raises(ValueError, match="rule"):
+        plan_move(semantic, rule="other")

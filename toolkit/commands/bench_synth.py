@@ -58,10 +58,15 @@ def run(args: argparse.Namespace) -> int:
         )
     console = Console()
     console.print(table)
+    labels = {
+        "first_ever": "forward shaders, empty cache",
+        "cached": "forward shaders, cached",
+        "sapien_default_cached": "SAPIEN's default shaders, cached",
+    }
     for name, start in result["renderer_start"].items():
         if start["ok"]:
             console.print(
-                f"renderer start, {name.replace('_', '-')} shader cache: first frame "
+                f"renderer start, {labels.get(name, name)}: first frame "
                 f"{start['first_frame_s']:.2f} s (process {start['process_s']:.2f} s)"
             )
         else:
@@ -72,7 +77,8 @@ def run(args: argparse.Namespace) -> int:
         console.print(
             f"targets (1 worker): first scene ≤ {targets['first_scene_s']} s "
             f"{'met' if met['first_scene_s'] else 'not met'}, ≥ {targets['scenes_per_s']} "
-            f"scenes/s {'met' if met['scenes_per_s'] else 'not met'}"
+            f"scenes/s {'met' if met['scenes_per_s'] else 'not met'}, first picture ≤ "
+            f"{targets['first_picture_s']} s {'met' if met['first_picture_s'] else 'not met'}"
         )
     path = write_record(args.out, make_record("bench.synth", **result))
     console.print(f"record written to {path}")

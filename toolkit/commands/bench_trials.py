@@ -20,6 +20,13 @@ def configure(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("--size", default="160x120", help="camera image WxH (default 160x120)")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument(
+        "--scenes",
+        default=None,
+        metavar="FILE",
+        help="run the trials from the stored scenes of FILE (`semgrasp sim scenes`; its size "
+        "and seed replace --size and --seed)",
+    )
     for flag in ("--segmenter", "--grasp-net", "--detector"):
         parser.add_argument(flag, help=f"the methods' {flag[2:]} (default: the zoo's)")
     add_backend_arguments(parser)
@@ -55,6 +62,7 @@ def run(args: argparse.Namespace) -> int:
         seed=args.seed,
         method_options={key: value for key, value in options.items() if value},
         backend=backend_of(args),
+        scenes=args.scenes,
     )
     table = Table(title=f"sim grasp trials, {args.size}")
     columns = ("method", "workers", "trials", "wall s", "first trial s", "trials/min", "steady")

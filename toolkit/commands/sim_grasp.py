@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from semgrasp.commands.sim_options import add_run_options
+from semgrasp.commands.sim_options import add_perturb_option, add_run_options
 
 PRESETS = ("dense", "stacked", "discrete", "demo")  # sim.grasp_trials.PRESETS, not imported here
 
@@ -49,6 +49,28 @@ def configure(parser: argparse.ArgumentParser) -> None:
         help="metres added to the predicted width with --opening margin (default 0.02)",
     )
     parser.add_argument(
+        "--targets",
+        choices=("executable", "seen"),
+        default="executable",
+        help="which seen objects may be the target: those with a geometric grasp label that "
+        "succeeds in rehearsal (default), or any (clutter-v1's trials)",
+    )
+    parser.add_argument(
+        "--scenes",
+        default=None,
+        metavar="FILE",
+        help="start every trial from the stored scenes of FILE (`semgrasp sim scenes`), or of "
+        "a shipped benchmark's trial set NAME:SET (clutter-v2:dense-s0, hash-checked): its "
+        "preset, objects, size, seed, targets and hand-eye estimate replace those options, "
+        "so every machine runs the same trials from the same states",
+    )
+    add_perturb_option(
+        parser,
+        default=0.0,
+        what="before the trial (default 0): run twice, with and without, to measure how many "
+        "outcomes floating-point detail decides (docs/benchmarks.md)",
+    )
+    parser.add_argument(
         "--figures",
         type=int,
         default=6,
@@ -64,7 +86,11 @@ def run(args: argparse.Namespace) -> int:
     from rich.console import Console
 
     from semgrasp.commands.arguments import backend_of, progress_bar
-    from semgrasp.commands.sim_options import calibration_options, check_run_options
+    from semgrasp.commands.sim_options import (
+        calibration_options,
+        check_perturb,
+        check_run_options,
+    )
     from semgrasp.core.errors import SemgraspError
     from semgrasp.core.image_io import write_image
     from semgrasp.core.records import device_facts, make_record, write_record
@@ -90,6 +116,9 @@ def run(args: argparse.Namespace) -> int:
         size=size,
         opening=args.opening,
         opening_margin=args.opening_margin,
+        targets=args.targets,
+        shader=args.shader,
+        perturbation=check_perturb(args.perturb),
     )
     options = {
         "segmenter": args.segmenter,
@@ -97,6 +126,14 @@ def run(args: argparse.Namespace) -> int:
         "detector": args.detector,
         "mask_dilation": args.mask_dilation,
     }
+    scene_set, scenes_from = None, None
+    if args.scenes:
+        from semgrasp.sim.benchmark import trial_scenes
+        from semgrasp.sim.grasp_scenes import read_scene_set
+
+        path, expected = trial_scenes(args.scenes)
+        scene_set = read_scene_set(path, expected)
+        scenes_from = {"file": str(args.scenes), "sha256": scene_set.sha256}
     with progress_bar(f"sim grasp {args.method}", quiet=args.quiet) as progress:
         record, figure = run_grasp_trials(
             args.method,
@@ -109,6 +146,8 @@ def run(args: argparse.Namespace) -> int:
             method_options={k: v for k, v in options.items() if v},
             figure_trials=args.figures,
             progress=progress,
+            scene_set=scene_set,
+            scenes_from=scenes_from,
             **calibration_options(args),
         )
     out = Path(args.out)
@@ -119,7 +158,9 @@ def run(args: argparse.Namespace) -> int:
     failures = ", ".join(f"{k} {v}" for k, v in record["failures"].items() if v) or "none"
     rate = record["success_rate"]
     console.print(
-        f"{args.method} on {args.preset}: {record['successes']}/{record['trials_scored']} "
+        f"{args.method} on {record['settings']['preset']}"
+        f"{f' (scenes {args.scenes})' if args.scenes else ''}: "
+        f"{record['successes']}/{record['trials_scored']} "
         f"({'n/a' if rate is None else f'{100 * rate:.1f} %'}, 95 % CI "
         f"{100 * low:.1f}–{100 * high:.1f} %); failures: {failures}; "
         f"{record['trials_per_minute']:.1f} trials/min; record {out}",

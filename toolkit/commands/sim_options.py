@@ -28,6 +28,13 @@ def add_run_options(parser: argparse.ArgumentParser, *, trials: int, out: str) -
         default="160x120",
         help="camera image WxH (default 160x120: clutter-v1's, the zoo models' training size)",
     )
+    parser.add_argument(
+        "--shader",
+        choices=("forward", "default"),
+        default="forward",
+        help="camera shaders: semgrasp's forward pack (default) or SAPIEN's default "
+        "(clutter-v1's look; ~6 s more to a process's first picture on a software driver)",
+    )
     parser.add_argument("--catalogue", default=None, help="an object catalogue YAML of yours")
     parser.add_argument(
         "--calibration-views",
@@ -78,3 +85,23 @@ def calibration_options(args: argparse.Namespace) -> dict:
         "calibration_method": args.hand_eye_method,
         "catalogue": args.catalogue,
     }
+
+
+def add_perturb_option(parser: argparse.ArgumentParser, *, default: float, what: str) -> None:
+    """``--perturb M``: nudge every settled pose by up to M metres and M radians."""
+    parser.add_argument(
+        "--perturb",
+        type=float,
+        default=default,
+        metavar="M",
+        help=f"nudge every settled pose by up to M metres and M radians {what}",
+    )
+
+
+def check_perturb(value: float) -> float:
+    """`value` of ``--perturb``, or the error for one outside 0 … 1 mm."""
+    from semgrasp.core.errors import SemgraspError
+
+    if not 0 <= value <= 0.001:
+        raise SemgraspError("--perturb: metres (and radians), from 0 to 0.001")
+    return value

@@ -27,6 +27,21 @@ def configure(parser: argparse.ArgumentParser) -> None:
         help="ignore segmented regions smaller than PX pixels (default 0: the paper's rule, "
         "every object pixel counts)",
     )
+    parser.add_argument(
+        "--rule",
+        choices=("bounded", "paper"),
+        default="bounded",
+        help="the centring move: bounded (default) stops short of pushing an object in view "
+        "onto the border; paper: the paper's rule (its centring and border moves can "
+        "alternate without end)",
+    )
+    parser.add_argument(
+        "--margin",
+        type=float,
+        default=None,
+        metavar="PX",
+        help="the bounded rule's border margin in pixels (default 2 %% of the shorter side)",
+    )
     parser.add_argument("--max-steps", type=int, default=25, help="moves per trial (default 25)")
     parser.add_argument("--step", type=float, default=0.03, help="metres per move (default 0.03)")
     parser.add_argument(
@@ -63,12 +78,17 @@ def run(args: argparse.Namespace) -> int:
         raise SemgraspError("--max-steps: at least 1; --step: positive")
     if args.min_region < 0:
         raise SemgraspError("--min-region: pixels, at least 0")
+    if args.margin is not None and (args.margin < 0 or args.rule != "bounded"):
+        raise SemgraspError("--margin: pixels, at least 0, with --rule bounded")
     settings = ViewpointSettings(
         size=size,
         step=args.step,
         max_steps=args.max_steps,
         tolerance_px=args.tolerance,
         min_region_px=args.min_region,
+        rule=args.rule,
+        margin_px=args.margin,
+        shader=args.shader,
     )
     with progress_bar("sim viewpoint", quiet=args.quiet) as progress:
         record, figures = run_viewpoint_trials(

@@ -53,6 +53,14 @@ def configure(parser: argparse.ArgumentParser) -> None:
         "--size", default=None, help="image size WxH (default: the preset's, 640x480 or 160x120)"
     )
     parser.add_argument(
+        "--shader",
+        choices=("forward", "default"),
+        default=None,
+        help="camera shaders: semgrasp's forward pack (the presets'; a first picture in "
+        "~0.2 s) or SAPIEN's default (clutter-v1's images; ~6 s to the first picture on a "
+        "software Vulkan driver)",
+    )
+    parser.add_argument(
         "--val-fraction",
         type=float,
         default=0.2,
@@ -98,6 +106,8 @@ def run(args: argparse.Namespace) -> int:
     preset = PRESETS[args.preset]
     if args.objects:
         preset = dataclasses.replace(preset, objects=_object_range(args.objects))
+    if args.shader:
+        preset = dataclasses.replace(preset, shader=args.shader)
     size = None
     if args.size:
         height, width = parse_size(args.size)
@@ -129,8 +139,10 @@ def _run_benchmark(args: argparse.Namespace) -> int:
 
     if args.limit is not None and args.limit < 1:
         raise SemgraspError("--limit: at least 1")
-    if args.validate_grasps or args.catalogue:
-        raise SemgraspError("--benchmark fixes the catalogue and labels; drop those options")
+    if args.validate_grasps or args.catalogue or args.shader:
+        raise SemgraspError(
+            "--benchmark fixes the catalogue, labels and shaders; drop those options"
+        )
     splits = None if args.splits is None else [s for s in args.splits.split(",") if s]
     with progress_bar(f"synth {args.benchmark}", quiet=args.quiet) as progress:
         summary = make_benchmark(
@@ -151,7 +163,8 @@ def _print_summary(summary) -> None:
     from rich.console import Console
 
     validated = (
-        f" ({summary.grasp_trials} trials, {summary.negative_grasps} failed → negative_grasps)"
+        f" ({summary.grasp_trials} trials, {summary.negative_grasps} failed → negative_grasps, "
+        f"{summary.grasps_dropped} past 8 per object dropped)"
         if summary.validate_grasps
         else ""
     )

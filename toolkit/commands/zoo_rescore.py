@@ -60,7 +60,8 @@ def run(args: argparse.Namespace) -> int:
         if key not in entry.records:
             failed += 1
             print(
-                f"FAILED  {entry.name}: no record for {key} (records: {', '.join(entry.records)})"
+                f"FAILED  {entry.name}: no record for {key} (records: "
+                f"{', '.join(entry.records)}); measured: {shown}"
             )
             continue
         problems = differences(measured, entry.records[key])

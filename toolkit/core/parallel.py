@@ -73,11 +73,14 @@ def parallel_map(
     state: dict[str, Any],
     spawn: bool = False,
     backend: Backend = LOCAL,
+    fresh: bool = False,
 ) -> Iterator[Any]:
     """Yield ``function(item)`` for every item, in order, using `workers` processes.
 
     With `spawn`, the workers are fresh processes (`function` and `state` must pickle); Ray
-    workers always are.
+    workers always are. With `fresh` (and `spawn`), one worker is a spawned process too, never
+    this one: for work whose results depend on the state of the process that runs it (PhysX
+    contacts can differ in the last bits in a long-lived process).
 
     `function` reads shared objects (reader, writer) from the module-level state, set to
     `state` in every worker (and in this process when ``workers == 1``). The worker processes
@@ -89,7 +92,7 @@ def parallel_map(
         from semgrasp.core.ray_backend import ray_map
 
         return ray_map(function, items, workers=workers, state=state, address=backend.address)
-    if workers <= 1 or len(items) <= 1:
+    if (workers <= 1 or len(items) <= 1) and not (fresh and spawn):
         initialise_worker(state)
         return (function(item) for item in items)
     return _PoolResults(function, items, workers, state, spawn)

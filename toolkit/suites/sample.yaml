@@ -24,13 +24,14 @@ evaluations:
     checks:
       - grasp_accuracy >= 0.999
   - name: sim_grasp
-    # ground-truth grasps executed by the simulated gripper (87/100 succeed at the default
-    # size; docs/report.md)
-    run: [sim, grasp, --method, oracle, --trials, "4", --size, 160x120, --seed, "0",
+    # ground-truth grasps executed by the simulated gripper, from clutter-v2's stored scenes
+    # (the same start states on every machine): the oracle lifts its target in all 200 of
+    # that set (docs/benchmarks.md); a broken plan, gripper or camera model lifts none
+    run: [sim, grasp, --method, oracle, --scenes, "clutter-v2:dense-s0", --trials, "4",
           --quiet, --out, "{out}"]
     checks:
       - trials == 4
-      - success_rate >= 0.5
+      - success_rate >= 0.75
   - name: deeplabv3plus_speed
     run: [bench, model, deeplabv3plus, --size, "64", --warmup, "1", --iterations, "2",
           --threads, "1", --out, "{out}"]

@@ -1,0 +1,40 @@
+# clutter-v2: clutter-v1's definition, plus what a benchmark of the method (not of the
+# simulator) needs (issue #27, docs/benchmarks.md):
+# - labels that execute: every grasp label is executed as a grasp trial executes a method's
+#   grasp (semgrasp.sim.grasp_validation; at most 8 per object, nearest its middle first) and
+#   kept only when the object is lifted and held; the failures are the images' negatives;
+# - views like the viewpoint trials' start (s1: top-down from 0.5-0.6 m, 10-22 cm off the
+#   pile, the table's edge and the floor in view) in train, val and test;
+# - 4x v1's training scenes; semgrasp's forward shader pack (no start-up lookup table);
+# - the grasp trials' scenes stored (sim grasp --scenes clutter-v2:SET): settled once, so every
+#   machine starts every trial from the same state; each file is checked by its sha256.
+# `semgrasp synth --benchmark clutter-v2 OUT` regenerates the images and labels bit for bit on
+# one machine (any --workers); scene i is drawn from default_rng([seed, i]).
+name: clutter-v2
+version: 2
+seed: 20261223
+validate_grasps: true
+preset:
+  layout: dense,stacked,dense,discrete   # cycled by scene index
+  objects: [6, 12]
+  oblique_views: 2
+  offset_views: 1
+  size: [160, 120]                        # width, height (pixels); the trials' camera too
+  camera_height: [0.38, 0.5]
+  oblique_elevation: [55.0, 75.0]
+  oblique_distance: [0.4, 0.5]
+  offset_height: [0.5, 0.6]
+  offset_distance: [0.10, 0.22]
+  fovy_deg: 50.0
+  shader: forward
+splits:
+  train: {scenes: [0, 1440], views: [t, o1, s1]}
+  test_iw: {scenes: [0, 360], views: [o2], kind: image}
+  val: {scenes: [1440, 1520], views: [t, o1, o2, s1]}
+  test: {scenes: [1520, 1680], views: [t, o1, o2, s1], kind: object}
+  test_ow: {scenes: [1520, 1680], views: [o2], kind: object}
+trials:
+  dense-s0: {file: clutter-v2/dense-s0.json.gz, sha256: 8c099f6bd25e785f11453d160609d30a3180984a3291dab4f5694d11306a849e}
+  dense-s1: {file: clutter-v2/dense-s1.json.gz, sha256: f7248ef517ea621a7f749df5c95e7bd71a7e491b8db137f8a48c6d0011fed481}
+  stacked-s0: {file: clutter-v2/stacked-s0.json.gz, sha256: 1f05e7eca0033447ff38c494667336627738ab4a55719c34200a81b0862a9286}
+  stacked-s1: {file: clutter-v2/stacked-s1.json.gz, sha256: 9aed6a792701d891c58e6875f5aa3b56038ab31afb938288d6e75a1ce2581dc9}

@@ -1,0 +1,249 @@
+"""Grasp-trial scenes as data: the start state of each trial, drawn once and stored.
+
+A `GraspScene` is what steps 1–2 of a grasp trial (`semgrasp.sim.grasp_trials`) decide before
+any method runs: the objects (sampled sizes, colours, physics), their settled poses, the tool's
+start pose, the renderer's draws (the state of the trial's numpy generator when the look is
+drawn: lighting, table, textures) and the target drawn by the protocol. Settling and the
+target draw run PhysX, whose floating-point detail differs between CPUs, so two machines that
+draw the scenes themselves start their trials from different states; two machines that read
+one scene file (`semgrasp sim scenes`, then ``sim grasp --scenes FILE``) start every trial
+from the same one — the objects at the same poses to the last bit — and differ only in how
+the trial itself executes.
+
+The file is JSON (kind ``sim.grasp_scenes``): the scene settings, the seed, the run's hand-eye
+estimate, and per trial its objects, poses (rows of T_world_object, metres), the tool pose,
+the look and the target. Floats are written as Python's shortest round-trip form, so reading
+gives back the very float64 values; the JSON text is a function of the scenes only (no time
+or host in it), so its sha256 names them. A name ending ``.gz`` is that text gzipped (the
+hash is still the text's, whatever the compressor).
+"""
+
+from __future__ import annotations
+
+import gzip
+import hashlib
+import json
+import math
+import os
+import zlib
+from dataclasses import dataclass, fields
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from semgrasp.core.errors import DataError
+from semgrasp.datasets.catalogue import Part, SampledObject
+
+KIND = "sim.grasp_scenes"
+SCHEMA = 1
+# the GraspSettings fields a scene depends on (the rest — opening, timing — are the trial's)
+SCENE_SETTINGS = (
+    "preset",
+    "objects",
+    "size",
+    "fovy_deg",
+    "camera_height",
+    "camera_jitter",
+    "min_target_pixels",
+    "targets",
+    "rehearsals",
+)
+
+
+@dataclass(frozen=True)
+class GraspScene:
+    """Trial `index`'s start state: `objects` at `poses` (T_world_object, (N, 4, 4)), the
+    tool at `home` (T_world_tool), `look` the PCG64 state the renderer draws its look from,
+    `target_object` (index into `objects`, or None: no target qualified) and
+    `rejected_targets`, the draws the protocol rejected."""
+
+    index: int
+    objects: tuple[SampledObject, ...]
+    poses: np.ndarray
+    home: np.ndarray
+    look: dict[str, Any]
+    target_object: int | None
+    rejected_targets: int
+
+    def look_rng(self) -> np.random.Generator:
+        """A generator in the state `look` holds (the same draws on every machine)."""
+        bits = np.random.PCG64()
+        bits.state = self.look
+        return np.random.Generator(bits)
+
+
+def _object_json(obj: SampledObject) -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for field in fields(obj):
+        value = getattr(obj, field.name)
+        if field.name == "parts":
+            value = [
+                {f.name: _plain(getattr(part, f.name)) for f in fields(part)} for part in value
+            ]
+        out[field.name] = _plain(value)
+    return out
+
+
+def _plain(value: Any) -> Any:
+    if isinstance(value, (tuple, list)):
+        return [_plain(v) for v in value]
+    if isinstance(value, (np.floating, np.integer)):
+        return value.item()
+    return value
+
+
+def _tuples(value: Any) -> Any:
+    return tuple(_tuples(v) for v in value) if isinstance(value, list) else value
+
+
+def scene_json(scene: GraspScene) -> dict[str, Any]:
+    """`scene` as JSON-ready fields."""
+    return {
+        "index": scene.index,
+        "objects": [_object_json(obj) for obj in scene.objects],
+        "poses": [pose[:3].tolist() for pose in scene.poses],
+        "home": scene.home[:3].tolist(),
+        "look": {
+            "bit_generator": scene.look["bit_generator"],
+            "state": {k: int(v) for k, v in scene.look["state"].items()},
+            "has_uint32": int(scene.look["has_uint32"]),
+            "uinteger": int(scene.look["uinteger"]),
+        },
+        "target_object": scene.target_object,
+        "rejected_targets": scene.rejected_targets,
+    }
+
+
+def _pose(rows: Any) -> np.ndarray:
+    pose = np.eye(4)
+    pose[:3] = np.array(rows, dtype=np.float64).reshape(3, 4)
+    return pose
+
+
+def scene_from_json(data: dict[str, Any]) -> GraspScene:
+    """The `GraspScene` of `scene_json`'s fields (KeyError / TypeError / ValueError when a
+    field is missing or malformed)."""
+    objects = []
+    for item in data["objects"]:
+        item = dict(item)
+        parts = tuple(Part(**{k: _tuples(v) for k, v in part.items()}) for part in item["parts"])
+        item["parts"] = parts
+        objects.append(SampledObject(**{k: _tuples(v) for k, v in item.items()}))
+    poses = (
+        np.stack([_pose(rows) for rows in data["poses"]]) if data["poses"] else np.zeros((0, 4, 4))
+    )
+    if len(poses) != len(objects):
+        raise ValueError(f"{len(poses)} poses for {len(objects)} objects")
+    target = data["target_object"]
+    if target is not None and not 0 <= int(target) < len(objects):
+        raise ValueError(f"target_object {target} is not one of the {len(objects)} objects")
+    look = data["look"]
+    if look.get("bit_generator") != "PCG64":
+        raise ValueError("look: not a PCG64 state")
+    return GraspScene(
+        index=int(data["index"]),
+        objects=tuple(objects),
+        poses=poses,
+        home=_pose(data["home"]),
+        look=look,
+        target_object=None if target is None else int(target),
+        rejected_targets=int(data["rejected_targets"]),
+    )
+
+
+@dataclass(frozen=True)
+class SceneSet:
+    """A stored set of trial scenes: the `settings` they were drawn with (`SCENE_SETTINGS`
+    of a `GraspSettings`), the run's `seed`, the `hand_eye` estimate (T_tool_camera) and the
+    `scenes` by trial index."""
+
+    settings: dict[str, Any]
+    seed: int
+    hand_eye: np.ndarray
+    scenes: dict[int, GraspScene]
+    sha256: str | None = None  # the file's, when read from one
+
+    def to_json(self) -> dict[str, Any]:
+        return {
+            "kind": KIND,
+            "schema": SCHEMA,
+            "settings": self.settings,
+            "seed": self.seed,
+            "hand_eye": self.hand_eye.tolist(),
+            "scenes": [scene_json(self.scenes[i]) for i in sorted(self.scenes)],
+        }
+
+
+def write_scene_set(path: str | os.PathLike[str], scene_set: SceneSet) -> str:
+    """Write `scene_set` to `path` (through a temporary file; gzipped when the name ends
+    ``.gz``); returns the sha256 of its JSON text."""
+    text = (json.dumps(scene_set.to_json(), sort_keys=True, separators=(",", ":")) + "\n").encode()
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    temporary = path.with_name(f".{path.name}.tmp")
+    temporary.write_bytes(gzip.compress(text, 9, mtime=0) if path.suffix == ".gz" else text)
+    os.replace(temporary, path)
+    return hashlib.sha256(text).hexdigest()
+
+
+def _scene_text(path: Path) -> bytes:
+    """The JSON text of the scene file `path` (gunzipped for ``.gz``), at most
+    `MAX_RECORD_BYTES`."""
+    from semgrasp.core.records import MAX_RECORD_BYTES
+
+    if not path.is_file():
+        raise DataError(path, None, "not a regular file" if path.exists() else "file not found")
+    with path.open("rb") as handle:
+        data = handle.read(MAX_RECORD_BYTES + 1)
+    if path.suffix == ".gz":
+        inflate = zlib.decompressobj(16 + zlib.MAX_WBITS)
+        try:
+            data = inflate.decompress(data, MAX_RECORD_BYTES + 1)
+        except zlib.error as error:
+            raise DataError(path, None, f"not a gzip file ({error})") from None
+    if len(data) > MAX_RECORD_BYTES:
+        raise DataError(path, None, f"larger than {MAX_RECORD_BYTES // 2**20} MiB of JSON")
+    return data
+
+
+def read_scene_set(path: str | os.PathLike[str], sha256: str | None = None) -> SceneSet:
+    """The `SceneSet` in `path`; with `sha256`, the file must have that hash. DataError
+    naming the file and the field otherwise."""
+    path = Path(path)
+    text = _scene_text(path)
+    digest = hashlib.sha256(text).hexdigest()
+    if sha256 is not None and digest != sha256:
+        raise DataError(path, None, f"sha256 {digest[:12]}… is not the expected {sha256[:12]}…")
+    try:
+        document = json.loads(text.decode("utf-8"))
+    except (UnicodeDecodeError, RecursionError, ValueError) as error:
+        raise DataError(path, None, f"not readable JSON ({type(error).__name__})") from None
+    if not isinstance(document, dict) or document.get("kind") != KIND:
+        kind = document.get("kind") if isinstance(document, dict) else None
+        raise DataError(path, "kind", f"{kind!r}: not a file of grasp-trial scenes")
+    if document.get("schema") != SCHEMA:
+        raise DataError(path, "schema", f"{document.get('schema')!r}: this semgrasp reads {SCHEMA}")
+    try:
+        settings = dict(document["settings"])
+        hand_eye = _pose(np.asarray(document["hand_eye"], np.float64)[:3])
+        seed = int(document["seed"])
+    except (KeyError, TypeError, ValueError) as error:
+        raise DataError(path, None, f"malformed header ({error})") from None
+    missing = [name for name in SCENE_SETTINGS if name not in settings]
+    if missing:
+        raise DataError(path, "settings", f"missing {', '.join(missing)}")
+    scenes = {}
+    for position, item in enumerate(document.get("scenes") or []):
+        try:
+            scene = scene_from_json(item)
+        except (KeyError, TypeError, ValueError, AttributeError) as error:
+            raise DataError(path, f"scenes[{position}]", f"malformed ({error})") from None
+        if not np.all(np.isfinite(scene.poses)) or not all(
+            math.isfinite(v) for v in scene.home.ravel()
+        ):
+            raise DataError(path, f"scenes[{position}]", "a pose is not finite")
+        scenes[scene.index] = scene
+    if not scenes:
+        raise DataError(path, "scenes", "empty: no trial to run")
+    return SceneSet(settings, seed, hand_eye, scenes, digest)

@@ -1,0 +1,102 @@
+"""Grasp-trial scenes as data: the file round-trips every value, and bad files are refused."""
+
+import json
+
+import numpy as np
+import pytest
+
+from semgrasp.core.errors import DataError
+from semgrasp.datasets.catalogue import load_catalogue
+from semgrasp.sim.clutter_scene import scene_objects
+from semgrasp.sim.grasp_scenes import (
+    GraspScene,
+    SceneSet,
+    read_scene_set,
+    scene_from_json,
+    scene_json,
+    write_scene_set,
+)
+
+SETTINGS = {
+    "preset": "dense",
+    "objects": 3,
+    "size": [160, 120],
+    "fovy_deg": 50.0,
+    "camera_height": 0.45,
+    "camera_jitter": 0.02,
+    "min_target_pixels": 80,
+    "targets": "executable",
+    "rehearsals": 8,
+}
+
+
+def _scene(index=0, target=1):
+    rng = np.random.default_rng([3, index])
+    objects = tuple(scene_objects(load_catalogue(), 3, rng))
+    poses = np.stack([np.eye(4)] * 3)
+    poses[:, :3, 3] = rng.uniform(-0.1, 0.1, (3, 3))  # values with all 17 digits
+    home = np.eye(4)
+    home[:3, 3] = [0.1 / 3, -2 / 7, 0.45]
+    look = rng.bit_generator.state
+    return GraspScene(index, objects, poses, home, look, target, 2)
+
+
+def test_a_scene_round_trips_to_the_last_bit_and_its_look_replays():
+    scene = _scene()
+    back = scene_from_json(json.loads(json.dumps(scene_json(scene))))
+    assert back.objects == scene.objects
+    assert np.array_equal(back.poses, scene.poses) and np.array_equal(back.home, scene.home)
+    assert (back.target_object, back.rejected_targets) == (1, 2)
+    assert np.array_equal(back.look_rng().uniform(size=5), scene.look_rng().uniform(size=5))
+
+
+def test_a_scene_set_file_is_a_function_of_its_scenes(tmp_path):
+    scenes = SceneSet(SETTINGS, 0, np.eye(4), {0: _scene(0), 1: _scene(1, None)})
+    first = write_scene_set(tmp_path / "a.json", scenes)
+    second = write_scene_set(tmp_path / "b.json", scenes)
+    assert (
+        first == second and (tmp_path / "a.json").read_bytes() == (tmp_path / "b.json").read_bytes()
+    )
+    read = read_scene_set(tmp_path / "a.json", sha256=first)
+    assert read.sha256 == first and sorted(read.scenes) == [0, 1]
+    assert read.scenes[1].target_object is None and read.settings == SETTINGS
+    assert not list(tmp_path.glob(".*.tmp"))
+
+
+def _edited(tmp_path, edit):
+    path = tmp_path / "scenes.json"
+    write_scene_set(path, SceneSet(SETTINGS, 0, np.eye(4), {0: _scene()}))
+    document = json.loads(path.read_text())
+    edit(document)
+    path.write_text(json.dumps(document))
+    return path
+
+
+@pytest.mark.parametrize(
+    ("edit", "field", "reason"),
+    [
+        (lambda d: d.update(kind="sim.grasp"), "kind", "not a file of grasp-trial scenes"),
+        (lambda d: d.update(schema=9), "schema", "this semgrasp reads 1"),
+        (lambda d: d["settings"].pop("preset"), "settings", "missing preset"),
+        (lambda d: d.update(scenes=[]), "scenes", "empty: no trial to run"),
+        (lambda d: d["scenes"][0].update(target_object=7), "scenes[0]", "not one of the 3"),
+        (lambda d: d["scenes"][0]["poses"].pop(), "scenes[0]", "2 poses for 3 objects"),
+        (lambda d: d["scenes"][0]["objects"][0].pop("mass"), "scenes[0]", "malformed"),
+        (
+            lambda d: d["scenes"][0]["home"][0].__setitem__(3, float("nan")),
+            "scenes[0]",
+            "not finite",
+        ),
+    ],
+)
+def test_a_bad_scene_file_is_refused_naming_the_field(tmp_path, edit, field, reason):
+    path = _edited(tmp_path, edit)
+    with pytest.raises(DataError) as error:
+        read_scene_set(path)
+    assert error.value.field == field and reason in str(error.value)
+
+
+def test_a_scene_file_with_another_hash_is_refused(tmp_path):
+    path = _edited(tmp_path, lambda d: None)
+    with pytest.raises(DataError, match="is not the expected"):
+        read_scene_set(path, sha256="0" * 64)
