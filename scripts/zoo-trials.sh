@@ -3,8 +3,9 @@
 # seed, dense and stacked scenes of 10 objects at 160x120, the default opening policy
 # (predicted + 2 cm), and the opening-policy comparison.
 #   bash scripts/zoo-trials.sh [OUT] [v1|v2]
-# v1 (default): clutter-v1's protocol (any seen target, SAPIEN's default shaders, scenes
-# settled here: --targets seen --shader default --seed S). v2: clutter-v2's stored trial
+# v1 (default): clutter-v1's target rule and look (any seen target, SAPIEN's default shaders,
+# scenes settled here: --targets seen --shader default --seed S; the oracle rehearses its
+# grasp since #27, so its v1 numbers are not reproduced). v2: clutter-v2's stored trial
 # scenes (--scenes clutter-v2:dense-sS, the same start states on every machine) with the
 # default protocol; the opening comparison and viewpoint runs are v1's only.
 set -euo pipefail

@@ -29,10 +29,13 @@ class TrialTruth:
     """What only the simulator knows of a trial's first view: its `observation` (with the
     true camera pose, objects and poses) and `rehearse(grasp) → outcome`, which executes a
     pixel grasp of that view in a fresh copy of the scene (the trial's own plan and motions:
-    `semgrasp.sim.grasp_trials.Rehearsal`), or None where there is no scene to copy."""
+    `semgrasp.sim.grasp_trials.Rehearsal`), or None where there is no scene to copy;
+    `rehearsals`: how many labels of one object the oracle may rehearse (the trial's
+    `GraspSettings.rehearsals`)."""
 
     observation: Observation
     rehearse: Callable[[np.ndarray], str] | None = None
+    rehearsals: int = REHEARSALS  # labels of one object the oracle may rehearse
 
 
 def oracle_labels(
@@ -65,6 +68,7 @@ def observation_truth(
     observation: Observation,
     target_class: str,
     rehearse: Callable[[np.ndarray], str] | None = None,
+    rehearsals: int = REHEARSALS,
 ) -> GroundTruth:
     """The `GroundTruth` of a trial: the pixels of every object of `target_class` in the
     simulator's segmentation, the box of the largest of them, the support surface (label 0),
@@ -75,7 +79,7 @@ def observation_truth(
         mask=mask if mask.any() else None,
         box=mask_box(mask),
         background=observation.segmentation == 0,
-        scene=TrialTruth(observation, rehearse),
+        scene=TrialTruth(observation, rehearse, rehearsals),
     )
 
 
@@ -83,13 +87,11 @@ class OracleMethod:
     """Ground truth as a method: the target class's objects' true masks and the geometric
     grasp labels of `oracle_labels`. The objects are taken top first (the one reaching
     highest: the least likely to be pinned), each one's labels nearest its middle first; with
-    the trial's rehearsal, the first label that succeeds in rehearsal (at most `rehearsals`
-    per object), else — or without a rehearsal — the first label."""
+    the trial's rehearsal, the first label that succeeds in rehearsal (at most the trial's
+    `TrialTruth.rehearsals` per object), else — or without a rehearsal — the first label."""
 
-    def __init__(
-        self, spec: ParallelGripperSpec = DEFAULT_GRIPPER, rehearsals: int = REHEARSALS
-    ) -> None:
-        self.spec, self.rehearsals = spec, rehearsals
+    def __init__(self, spec: ParallelGripperSpec = DEFAULT_GRIPPER) -> None:
+        self.spec = spec
 
     def __call__(self, rgb, depth, target_class: str, truth: GroundTruth):
         from semgrasp.pipelines.task_grasp import GraspResult
@@ -103,7 +105,8 @@ class OracleMethod:
         order = sorted((i for i in targets if len(ranked[i][1])), key=lambda i: -ranked[i][0])
         best = ranked[order[0]][1][0] if order else None
         if rehearse is not None:
-            tried = (row for i in order for row in ranked[i][1][: self.rehearsals])
+            limit = truth.scene.rehearsals
+            tried = (row for i in order for row in ranked[i][1][:limit])
             best = next((row for row in tried if rehearse(row) == "success"), best)
         times = {"total": time.perf_counter() - start}
         if best is None:

@@ -51,6 +51,28 @@ SCENE_SETTINGS = (
 )
 
 
+def _number(value: Any, low: float = 0.0) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and value >= low
+
+
+# what each of `SCENE_SETTINGS` may hold in a file (the trial settings' types and ranges)
+_SETTING_CHECKS = {
+    "preset": lambda v: v in ("dense", "stacked", "discrete", "demo"),
+    "objects": lambda v: isinstance(v, int) and v >= 1,
+    "size": lambda v: (
+        isinstance(v, list)
+        and len(v) == 2
+        and all(isinstance(x, int) and 8 <= x <= 4096 for x in v)
+    ),
+    "fovy_deg": lambda v: _number(v, 1.0) and v < 180,
+    "camera_height": lambda v: _number(v) and v > 0,
+    "camera_jitter": _number,
+    "min_target_pixels": lambda v: isinstance(v, int) and v >= 0,
+    "targets": lambda v: v in ("executable", "seen"),
+    "rehearsals": lambda v: isinstance(v, int) and v >= 0,
+}
+
+
 @dataclass(frozen=True)
 class GraspScene:
     """Trial `index`'s start state: `objects` at `poses` (T_world_object, (N, 4, 4)), the
@@ -141,6 +163,7 @@ def scene_from_json(data: dict[str, Any]) -> GraspScene:
     look = data["look"]
     if look.get("bit_generator") != "PCG64":
         raise ValueError("look: not a PCG64 state")
+    np.random.PCG64().state = look  # raises on a malformed state
     return GraspScene(
         index=int(data["index"]),
         objects=tuple(objects),
@@ -181,9 +204,12 @@ def write_scene_set(path: str | os.PathLike[str], scene_set: SceneSet) -> str:
     text = (json.dumps(scene_set.to_json(), sort_keys=True, separators=(",", ":")) + "\n").encode()
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    temporary = path.with_name(f".{path.name}.tmp")
-    temporary.write_bytes(gzip.compress(text, 9, mtime=0) if path.suffix == ".gz" else text)
-    os.replace(temporary, path)
+    temporary = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    try:
+        temporary.write_bytes(gzip.compress(text, 9, mtime=0) if path.suffix == ".gz" else text)
+        os.replace(temporary, path)
+    finally:
+        temporary.unlink(missing_ok=True)
     return hashlib.sha256(text).hexdigest()
 
 
@@ -233,6 +259,11 @@ def read_scene_set(path: str | os.PathLike[str], sha256: str | None = None) -> S
     missing = [name for name in SCENE_SETTINGS if name not in settings]
     if missing:
         raise DataError(path, "settings", f"missing {', '.join(missing)}")
+    for name, value in settings.items():
+        if name not in SCENE_SETTINGS:
+            raise DataError(path, f"settings.{name}", "not a setting of a trial's scene")
+        if not _SETTING_CHECKS[name](value):
+            raise DataError(path, f"settings.{name}", f"{value!r} is not a valid value")
     scenes = {}
     for position, item in enumerate(document.get("scenes") or []):
         try:

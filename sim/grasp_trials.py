@@ -216,8 +216,10 @@ class Rehearsal:
     of its scene (`EyeInHandRobot.blind_copy`: the objects at their settled `poses`, the tool
     at `home`), by the trial's own `plan_grasp` and `execute_plan`: the outcome the trial
     would have with that grasp (PhysX repeats a fresh scene exactly on one machine).
-    ``rehearsal(grasp, target_class)`` returns the outcome; outcomes are remembered, so the
-    target draw and the oracle never execute one grasp twice; `executed` counts those run."""
+    ``rehearsal(grasp, target_class)`` returns the outcome; outcomes are remembered, so one
+    rehearsal never executes a grasp twice; `executed` counts those run. (The target draw
+    and the trial have one each: a trial starts from its scene as stored, so its method's
+    rehearsals may repeat some of the draw's.)"""
 
     def __init__(self, robot, poses: np.ndarray, home: np.ndarray, observation, settings):
         self.robot, self.poses, self.home = robot, poses, home
@@ -355,7 +357,9 @@ def grasp_trial(
     rehearsal = Rehearsal(robot, poses, home, observation, settings)
     target = objects[target_object].class_name
     detect_start = time.perf_counter()
-    truth = observation_truth(observation, target, lambda grasp: rehearsal(grasp, target))
+    truth = observation_truth(
+        observation, target, lambda grasp: rehearsal(grasp, target), settings.rehearsals
+    )
     prediction = method(observation.rgb, observation.depth, target, truth)
     detection_s = time.perf_counter() - detect_start
     grasp = None if prediction.grasp is None else np.asarray(prediction.grasp, float)
@@ -578,6 +582,18 @@ def run_grasp_trials(
         fields = {k: tuple(v) if isinstance(v, list) else v for k, v in scene_set.settings.items()}
         settings, seed, hand_eye = replace(settings, **fields), scene_set.seed, scene_set.hand_eye
         calibration = {"stored": "the scene set's hand-eye estimate", **(scenes_from or {})}
+        from semgrasp.datasets.catalogue import load_catalogue
+
+        names = load_catalogue(catalogue).label_names
+        for scene in scene_set.scenes.values():  # the models pair with the catalogue's classes
+            for obj in scene.objects:
+                if not 0 < obj.class_id < len(names) or names[obj.class_id] != obj.class_name:
+                    raise SemgraspError(
+                        f"scene {scene.index}: {obj.class_name!r} is class {obj.class_id} in "
+                        "the scene file, not in the catalogue "
+                        + ("given" if catalogue else "shipped")
+                        + ": run with the catalogue the scenes were drawn with"
+                    )
         available = sorted(scene_set.scenes)
         if trials > len(available):
             raise SemgraspError(f"--trials {trials}: the scene set holds {len(available)} trials")

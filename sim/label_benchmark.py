@@ -19,7 +19,22 @@ import numpy as np
 TARGET_STILL_SUCCEED = 0.97
 
 
-def run_label_benchmark(
+def run_label_benchmark(**options: Any) -> dict[str, Any]:
+    """The record fields of the benchmark in the module docstring (`options`: those of
+    `_label_benchmark`), measured in a fresh worker process: PhysX's outcomes at the edge of
+    success depend on the state of the process that runs them, and fresh processes agree
+    (`semgrasp.sim.synth` validates in them for the same reason)."""
+    from semgrasp.core.parallel import parallel_map
+
+    (result,) = parallel_map(_worker, [options], workers=1, state={}, spawn=True, fresh=True)
+    return result
+
+
+def _worker(options: dict[str, Any]) -> dict[str, Any]:
+    return _label_benchmark(**options)
+
+
+def _label_benchmark(
     *,
     benchmark: str = "clutter-v2",
     split: str = "test",

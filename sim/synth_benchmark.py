@@ -26,18 +26,19 @@ TARGET_FIRST_SCENE_S = 1.5
 TARGET_SCENES_PER_S = 8.0
 TARGET_FIRST_PICTURE_S = 1.5  # a fresh process's first picture, empty shader cache (#27)
 
-# (name in the record, camera shader pack, shader cache): the default pack first-ever and
-# cached, then SAPIEN's own pack (clutter-v1's) cached, for comparison
+# (name in the record, camera shader pack), run in this order in one fresh shader cache: the
+# forward pack first-ever, then cached; then SAPIEN's own pack (clutter-v1's), whose shaders
+# that cache does not hold yet, for comparison
 STARTS = (
-    ("first_ever", "forward", "empty"),
-    ("cached", "forward", "warm"),
-    ("sapien_default_cached", "default", "warm"),
+    ("first_ever", "forward"),
+    ("cached", "forward"),
+    ("sapien_default", "default"),
 )
 
 
 def renderer_start(size: tuple[int, int] = (320, 240)) -> dict[str, Any]:
     """Seconds of a fresh process's renderer start (`size` (width, height)) for each of
-    `STARTS`: ``{"first_ever": {...}, "cached": {...}, "sapien_default_cached": {...}}`` with
+    `STARTS`: ``{"first_ever": {...}, "cached": {...}, "sapien_default": {...}}`` with
     each process's wall time and its first frame's (`first_frame_s`, import and scene
     included)."""
     import json
@@ -53,7 +54,7 @@ def renderer_start(size: tuple[int, int] = (320, 240)) -> dict[str, Any]:
         env[ROOT_VARIABLE] = cache
         base = [sys.executable, "-m", "semgrasp.sim.render_probe", "--frames", "0"]
         base += ["--width", str(size[0]), "--height", str(size[1])]
-        for name, shader, _ in STARTS:
+        for name, shader in STARTS:
             command = [*base, "--shader", shader]
             started = time.perf_counter()
             done = subprocess.run(command, env=env, capture_output=True, text=True)
@@ -143,7 +144,7 @@ def run_synth_benchmark(
         "meets_targets": met,
         "notes": "first_scene_s includes the worker's renderer start; renderer_start.cached "
         "is that start alone with a warm shader cache, first_ever with an empty one (both "
-        "with semgrasp's forward shader pack); sapien_default_cached is SAPIEN's default "
-        "pack, which on a software Vulkan driver (lavapipe) spends seconds computing its "
+        "with semgrasp's forward shader pack); sapien_default is SAPIEN's default pack (its "
+        "shaders not cached), which on a software Vulkan driver (lavapipe) spends seconds on its "
         "BRDF lookup table at the first frame (docs/synthetic-data.md).",
     }

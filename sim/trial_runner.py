@@ -129,7 +129,7 @@ def merge_records(
     if not records:
         raise SemgraspError("nothing to merge")
     first = records[0]
-    keys = ("kind", "settings", "method", "seed", "trials_requested")
+    keys = ("kind", "settings", "method", "seed", "trials_requested", "scenes")
     for record in records[1:]:
         for key in keys:
             if record.get(key) != first.get(key):
@@ -158,6 +158,15 @@ def outcome_agreement(first: dict[str, Any], second: dict[str, Any]) -> dict[str
     for key in ("kind", "method", "seed"):
         if first.get(key) != second.get(key):
             raise SemgraspError(f"the records differ in {key!r}: not the same trials")
+    if (first.get("scenes") or {}).get("sha256") != (second.get("scenes") or {}).get("sha256"):
+        raise SemgraspError("the records ran other scenes (their scene files differ)")
+    # what may differ between two runs of the same trials: the execution's perturbation, the
+    # shaders, and how the run was spread over workers
+    free = {"perturbation", "shader"}
+    ours, theirs = first.get("settings") or {}, second.get("settings") or {}
+    for key in sorted((set(ours) | set(theirs)) - free):
+        if ours.get(key) != theirs.get(key):
+            raise SemgraspError(f"the records differ in settings.{key}: not the same trials")
 
     def outcome(trial: dict[str, Any]) -> Any:
         return trial.get("outcome", trial.get("success"))

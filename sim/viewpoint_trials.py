@@ -143,6 +143,8 @@ def _goal_view(robot, count: int, settings: ViewpointSettings, pose: np.ndarray)
         if move.phase != "centring":
             return None
         depths = observation.depth[binarise(observation.semantic) & (observation.depth > 0)]
+        if not depths.size:
+            return None
         metres = move.distance * float(np.median(depths)) / float(observation.K[0, 0])
         height = pose[2, 3]
         pose = robot.camera_motion(pose, np.array([*move.direction, 0.0]) * metres)

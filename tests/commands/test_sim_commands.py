@@ -141,7 +141,7 @@ def test_sim_scenes_then_sim_grasp_from_them(tmp_path, capsys):
     printed = capsys.readouterr().out
     assert "2 stacked scenes (seed 0)" in printed and "sha256" in printed
     record_path = tmp_path / "grasp.json"
-    argv = ["sim", "grasp", "--scenes", str(scenes), *common, "--figures", "0"]
+    argv = ["sim", "grasp", "--scenes", str(scenes), "--trials", "2", "--quiet", "--figures", "0"]
     assert main([*argv, "--out", str(record_path)]) == 0
     record = json.loads(record_path.read_text())
     assert record["settings"]["preset"] == "stacked" and record["settings"]["objects"] == 4
@@ -151,6 +151,10 @@ def test_sim_scenes_then_sim_grasp_from_them(tmp_path, capsys):
     assert main([*too_many, "--out", str(tmp_path / "x.json")]) == 1
     assert "--trials 3: the scene set holds 2 trials" in capsys.readouterr().err
     assert not (tmp_path / "x.json").exists()
+    assert (
+        main([*argv, "--preset", "dense", "--objects", "3", "--out", str(tmp_path / "x.json")]) == 1
+    )
+    assert "--preset, --objects: with --scenes the scene file says these" in capsys.readouterr().err
 
 
 @pytest.mark.parametrize(

@@ -21,8 +21,8 @@ def test_bench_synth_records_rates_start_up_and_targets(tmp_path, capsys):
     (run,) = record["runs"]
     assert run["workers"] == 1 and run["scenes"] == 2 and 0 < run["first_scene_s"] <= run["wall_s"]
     start = record["renderer_start"]
-    assert set(start) == {"first_ever", "cached", "sapien_default_cached"}
-    for name, shader in (("first_ever", "forward"), ("sapien_default_cached", "default")):
+    assert set(start) == {"first_ever", "cached", "sapien_default"}
+    for name, shader in (("first_ever", "forward"), ("sapien_default", "default")):
         assert start[name]["ok"] and start[name]["shader"] == shader
         assert 0 < start[name]["first_frame_s"] < start[name]["process_s"]
     assert record["targets"] == {

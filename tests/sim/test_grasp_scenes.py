@@ -79,6 +79,9 @@ def _edited(tmp_path, edit):
         (lambda d: d.update(schema=9), "schema", "this semgrasp reads 1"),
         (lambda d: d["settings"].pop("preset"), "settings", "missing preset"),
         (lambda d: d.update(scenes=[]), "scenes", "empty: no trial to run"),
+        (lambda d: d["settings"].update(size="big"), "settings.size", "not a valid value"),
+        (lambda d: d["settings"].update(opening="full"), "settings.opening", "not a setting"),
+        (lambda d: d["scenes"][0]["look"].update(state={}), "scenes[0]", "malformed"),
         (lambda d: d["scenes"][0].update(target_object=7), "scenes[0]", "not one of the 3"),
         (lambda d: d["scenes"][0]["poses"].pop(), "scenes[0]", "2 poses for 3 objects"),
         (lambda d: d["scenes"][0]["objects"][0].pop("mass"), "scenes[0]", "malformed"),
@@ -100,3 +103,17 @@ def test_a_scene_file_with_another_hash_is_refused(tmp_path):
     path = _edited(tmp_path, lambda d: None)
     with pytest.raises(DataError, match="is not the expected"):
         read_scene_set(path, sha256="0" * 64)
+
+
+def test_scenes_of_another_catalogue_are_refused_before_any_trial():
+    from dataclasses import replace
+
+    from semgrasp.core.errors import SemgraspError
+    from semgrasp.sim.grasp_trials import run_grasp_trials
+
+    scene = _scene()
+    moved = replace(scene.objects[0], class_id=scene.objects[0].class_id % 19 + 1)
+    other = replace(scene, objects=(moved, *scene.objects[1:]))
+    scenes = SceneSet(SETTINGS, 0, np.eye(4), {0: other})
+    with pytest.raises(SemgraspError, match="not in the catalogue shipped"):
+        run_grasp_trials("oracle", scene_set=scenes, trials=1)

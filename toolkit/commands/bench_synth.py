@@ -61,7 +61,7 @@ def run(args: argparse.Namespace) -> int:
     labels = {
         "first_ever": "forward shaders, empty cache",
         "cached": "forward shaders, cached",
-        "sapien_default_cached": "SAPIEN's default shaders, cached",
+        "sapien_default": "SAPIEN's default shaders",
     }
     for name, start in result["renderer_start"].items():
         if start["ok"]:

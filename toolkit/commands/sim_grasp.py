@@ -19,11 +19,11 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--preset",
         choices=PRESETS,
-        default="dense",
-        help="scene layout, as synth --preset: dense, stacked, discrete, or demo (even trials "
-        "dense, odd discrete)",
+        default=None,
+        help="scene layout, as synth --preset: dense (default), stacked, discrete, or demo "
+        "(even trials dense, odd discrete)",
     )
-    parser.add_argument("--objects", type=int, default=10, help="objects per scene (default 10)")
+    parser.add_argument("--objects", type=int, default=None, help="objects per scene (default 10)")
     parser.add_argument("--segmenter", default=None, help="segmentation checkpoint (methods)")
     parser.add_argument("--grasp-net", default=None, help="grasp network checkpoint (methods)")
     parser.add_argument("--detector", default=None, help="detector checkpoint (ssd-grcnn, yolo-gg)")
@@ -51,7 +51,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--targets",
         choices=("executable", "seen"),
-        default="executable",
+        default=None,
         help="which seen objects may be the target: those with a geometric grasp label that "
         "succeeds in rehearsal (default), or any (clutter-v1's trials)",
     )
@@ -106,17 +106,32 @@ def run(args: argparse.Namespace) -> int:
             console.print(f"{spec.name}: {spec.description}{needs}", highlight=False)
         return 0
     shard, size = check_run_options(args)
-    if args.objects < 1:
+    given = [
+        flag
+        for flag, value in (
+            ("--preset", args.preset),
+            ("--objects", args.objects),
+            ("--targets", args.targets),
+            ("--seed", args.seed or None),  # 0 is the default
+            ("--size", None if args.size == "160x120" else args.size),
+        )
+        if value is not None
+    ]
+    if args.scenes and given:
+        raise SemgraspError(
+            f"{', '.join(given)}: with --scenes the scene file says these; leave them out"
+        )
+    if args.objects is not None and args.objects < 1:
         raise SemgraspError("--objects: at least 1")
     if args.opening_margin < 0:
         raise SemgraspError("--opening-margin: metres, at least 0")
     settings = GraspSettings(
-        preset=args.preset,
-        objects=args.objects,
+        preset=args.preset or "dense",
+        objects=args.objects or 10,
         size=size,
         opening=args.opening,
         opening_margin=args.opening_margin,
-        targets=args.targets,
+        targets=args.targets or "executable",
         shader=args.shader,
         perturbation=check_perturb(args.perturb),
     )

@@ -162,9 +162,11 @@ def _run_benchmark(args: argparse.Namespace) -> int:
 def _print_summary(summary) -> None:
     from rich.console import Console
 
+    from semgrasp.sim.grasp_validation import MAX_LABELS_PER_OBJECT
+
     validated = (
         f" ({summary.grasp_trials} trials, {summary.negative_grasps} failed → negative_grasps, "
-        f"{summary.grasps_dropped} past 8 per object dropped)"
+        f"{summary.grasps_dropped} past {MAX_LABELS_PER_OBJECT} per object dropped)"
         if summary.validate_grasps
         else ""
     )
