@@ -57,7 +57,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
         choices=("forward", "default"),
         default=None,
         help="camera shaders: semgrasp's forward pack (the presets'; a first picture in "
-        "~0.2 s) or SAPIEN's default (clutter-v1's images; ~6 s to the first picture on a "
+        "under a second) or SAPIEN's default (clutter-v1's images; ~6 s to the first picture on a "
         "software Vulkan driver)",
     )
     parser.add_argument(
