@@ -10,9 +10,9 @@ One trial (`viewpoint_trial`), after the main paper's section IV-C and Fig. 8:
    of view), and more: that a view the trial counts as a success exists (`_goal_view`: from
    above the objects' centre, full centring moves on the true semantics reach a view with
    every object whole and the optimal pixel point centred). A scene without one is drawn
-   again (up to 10 times; ``scene_draws`` in the record): when the optimal point is off the
-   group's middle, centring on it can push an outlying object out, and no strategy could
-   succeed.
+   again (up to 10 times; ``scene_draws`` in the record, ``goal_view`` False when the last
+   draw had none either): when the optimal point is off the group's middle, centring on it
+   can push an outlying object out, and no strategy could succeed.
 2. Start: the camera at `camera_height`, displaced `start_offset` metres in a random
    direction, redrawn until the view cuts some objects and shows others whole (assumption 2:
    at least one object fully in view — seen and off the border — and at least one not).
@@ -170,7 +170,7 @@ def viewpoint_trial(
     start = time.perf_counter()
     rng = np.random.default_rng([seed, index])
     yaw = rng.uniform(-math.pi, math.pi)  # the camera's turn about the vertical, kept throughout
-    draws = 0
+    draws, goal = 0, False
     while draws < 10:  # assumption 1 and a goal: the objects fit in a centred view
         draws += 1
         count = int(rng.integers(settings.objects[0], settings.objects[1] + 1))
@@ -183,7 +183,8 @@ def viewpoint_trial(
         centre = poses[:, :2, 3].mean(axis=0)
         above = home_pose(centre, settings.camera_height, robot.hand_eye, yaw)
         robot.load_scene(objects, poses, above, rng)
-        if _goal_view(robot, len(objects), settings, above) is not None:
+        goal = _goal_view(robot, len(objects), settings, above) is not None
+        if goal:
             break
     start_pose, valid = _start_view(robot, objects, poses, settings, yaw, rng)
     robot.load_scene(objects, poses, start_pose, rng)
@@ -228,6 +229,7 @@ def viewpoint_trial(
         "objects": len(objects),
         "start_valid": valid,
         "scene_draws": draws,
+        "goal_view": goal,  # False: none of the draws had one (no strategy could succeed)
         "success": bool(success),
         "steps": moves,
         "path_m": path,

@@ -125,6 +125,7 @@ def test_sim_viewpoint_writes_record_and_figures(tmp_path):
     assert record["kind"] == "sim.viewpoint" and record["trials_scored"] == 1
     trial = record["trials"][0]
     assert {"success", "steps", "path_m", "trial_s", "phases", "scene_draws"} <= set(trial)
+    assert trial["goal_view"] is True  # trial 0 of seed 0 has a view the trial counts a success
     assert record["settings"]["rule"] == "bounded"
     assert (tmp_path / "viewpoint_views" / "trial_00000.png").is_file()
     paper = tmp_path / "paper.json"
