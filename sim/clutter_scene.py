@@ -26,7 +26,7 @@ from semgrasp.sim.camera_geometry import intrinsics, optical_to_sapien
 # The camera shader packs a renderer can use: ``forward`` (semgrasp's own, sim/shaders/forward:
 # one pass, no image-based-lighting table, so a process's first picture takes 0.3-0.7 s instead
 # of the ~6 s SAPIEN's ``default`` pack spends computing that table on a software driver; the
-# pictures differ from ``default``'s by 0.5 grey levels on average) or SAPIEN's ``default``
+# pictures differ from ``default``'s by < 2 grey levels on average) or SAPIEN's ``default``
 # (clutter-v1's images).
 SHADERS = ("forward", "default")
 DEFAULT_SHADER = "forward"

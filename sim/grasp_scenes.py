@@ -32,7 +32,7 @@ from typing import Any
 
 import numpy as np
 
-from semgrasp.core.errors import DataError
+from semgrasp.core.errors import DataError, SemgraspError
 from semgrasp.datasets.catalogue import Part, SampledObject
 
 KIND = "sim.grasp_scenes"
@@ -186,6 +186,36 @@ class SceneSet:
     hand_eye: np.ndarray
     scenes: dict[int, GraspScene]
     sha256: str | None = None  # the file's, when read from one
+
+    def trial_settings(self, settings: Any) -> Any:
+        """`settings` (a `GraspSettings`) with this set's scene settings in place of its own."""
+        from dataclasses import replace
+
+        fields = {k: tuple(v) if isinstance(v, list) else v for k, v in self.settings.items()}
+        return replace(settings, **fields)
+
+    def shard(self, trials: int, shard: tuple[int, int]) -> dict[int, GraspScene]:
+        """The scenes of `shard` (i, n) of this set's first `trials` (every n-th from the i-th)."""
+        available = sorted(self.scenes)
+        if trials > len(available):
+            raise SemgraspError(f"--trials {trials}: the scene set holds {len(available)} trials")
+        return {i: self.scenes[i] for i in available[:trials][shard[0] :: shard[1]]}
+
+    def check_classes(self, catalogue: str | None = None) -> None:
+        """Refuse scenes whose objects are not of the classes (name at id) of `catalogue`
+        (None: the shipped one): the run's models are paired with that catalogue's classes."""
+        from semgrasp.datasets.catalogue import load_catalogue
+
+        names = load_catalogue(catalogue).label_names
+        for scene in self.scenes.values():
+            for obj in scene.objects:
+                if not 0 < obj.class_id < len(names) or names[obj.class_id] != obj.class_name:
+                    where = "given" if catalogue else "shipped"
+                    raise SemgraspError(
+                        f"scene {scene.index}: {obj.class_name!r} is class {obj.class_id} in "
+                        f"the scene file, not in the catalogue {where}: run with the catalogue "
+                        "the scenes were drawn with"
+                    )
 
     def to_json(self) -> dict[str, Any]:
         return {

@@ -52,7 +52,6 @@ from typing import Any
 
 import numpy as np
 
-from semgrasp.core.errors import SemgraspError
 from semgrasp.core.parallel import LOCAL, Backend
 from semgrasp.pipelines.methods import METHODS, Method, ModelCache, build_method, zoo_options
 from semgrasp.sim.clutter_scene import TABLE_HALF_SIZE
@@ -494,12 +493,7 @@ def draw_scene_set(
     from semgrasp.sim.trial_runner import run_calibration, run_trials, settings_json
 
     hand_eye, _ = run_calibration(
-        settings.size,
-        settings.fovy_deg,
-        seed,
-        calibration_views,
-        calibration_noise_px,
-        calibration_method,
+        settings, seed, calibration_views, calibration_noise_px, calibration_method
     )
     state = {
         "settings": settings,
@@ -557,8 +551,6 @@ def run_grasp_trials(
     stored scenes: its scene settings, seed and hand-eye estimate replace those given (no
     calibration is run), `trials` counts its first scenes, and `scenes_from` (the file and
     its sha256) goes in the record."""
-    from dataclasses import replace
-
     from semgrasp.sim.trial_runner import run_calibration, run_trials, shard_indices, trial_record
 
     if method not in METHODS:
@@ -567,38 +559,19 @@ def run_grasp_trials(
     method_options.update(zoo_options(METHODS[method], method_options))  # named in the record
     # fail early, before workers start, on bad options and on models of other classes
     build_method(method, method_options, scene_models(method_options, catalogue))
-    stored: dict[int, GraspScene] = {}
     if scene_set is None:
         hand_eye, calibration = run_calibration(
-            settings.size,
-            settings.fovy_deg,
-            seed,
-            calibration_views,
-            calibration_noise_px,
-            calibration_method,
+            settings, seed, calibration_views, calibration_noise_px, calibration_method
         )
+        stored: dict[int, GraspScene] = {}
         indices = shard_indices(trials, shard)
     else:
-        fields = {k: tuple(v) if isinstance(v, list) else v for k, v in scene_set.settings.items()}
-        settings, seed, hand_eye = replace(settings, **fields), scene_set.seed, scene_set.hand_eye
+        settings, seed = scene_set.trial_settings(settings), scene_set.seed
+        hand_eye = scene_set.hand_eye
         calibration = {"stored": "the scene set's hand-eye estimate", **(scenes_from or {})}
-        from semgrasp.datasets.catalogue import load_catalogue
-
-        names = load_catalogue(catalogue).label_names
-        for scene in scene_set.scenes.values():  # the models pair with the catalogue's classes
-            for obj in scene.objects:
-                if not 0 < obj.class_id < len(names) or names[obj.class_id] != obj.class_name:
-                    raise SemgraspError(
-                        f"scene {scene.index}: {obj.class_name!r} is class {obj.class_id} in "
-                        "the scene file, not in the catalogue "
-                        + ("given" if catalogue else "shipped")
-                        + ": run with the catalogue the scenes were drawn with"
-                    )
-        available = sorted(scene_set.scenes)
-        if trials > len(available):
-            raise SemgraspError(f"--trials {trials}: the scene set holds {len(available)} trials")
-        indices = available[:trials][shard[0] :: shard[1]]
-        stored = {i: scene_set.scenes[i] for i in indices}
+        scene_set.check_classes(catalogue)
+        stored = scene_set.shard(trials, shard)
+        indices = sorted(stored)
     state = {
         "settings": settings,
         "seed": seed,

@@ -408,17 +408,11 @@ def _generate(
         "preview": preview,
     }
     parts: list[tuple[str, dict[str, Any]]] = []
-    # validation executes labels in PhysX, whose outcomes at the edge of success can differ
-    # with the state of the process: always in fresh worker processes, which agree
+    # validated labels' outcomes depend on the process's state: fresh workers, which agree
     scene_parts = parallel_map(
-        _write_scene,
-        indices,
-        workers=workers,
-        state=state,
-        spawn=True,
-        backend=backend,
+        _write_scene, indices, workers=workers, state=state, backend=backend, spawn=True,
         fresh=validate_grasps,
-    )
+    )  # fmt: skip
     for done, one_scene in enumerate(scene_parts, start=1):
         parts.extend(one_scene)
         if progress is not None:

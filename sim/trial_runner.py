@@ -231,21 +231,18 @@ def settings_json(settings: Any) -> dict[str, Any]:
 
 
 def run_calibration(
-    size: tuple[int, int],
-    fovy_deg: float,
-    seed: int,
-    views: int,
-    noise_px: float,
-    method: str,
+    settings: Any, seed: int, views: int, noise_px: float, method: str
 ) -> tuple[np.ndarray, dict[str, Any]]:
     """A run's hand-eye calibration of the default mount (`semgrasp.sim.hand_eye.calibrate`,
-    every method) for a camera of `size` (width, height) and `fovy_deg`: (the estimate
-    T_tool_camera of `method`, the JSON of every method's errors)."""
+    every method) for the camera of a trials' `settings` (its `size` (width, height) and
+    `fovy_deg`): (the estimate T_tool_camera of `method`, the JSON of every method's
+    errors)."""
     from semgrasp.sim.camera_geometry import intrinsics
     from semgrasp.sim.hand_eye import calibrate
     from semgrasp.sim.robot import DEFAULT_MOUNT
 
-    K = intrinsics(*size, math.radians(fovy_deg))
+    size = tuple(settings.size)
+    K = intrinsics(*size, math.radians(settings.fovy_deg))
     results = calibrate(DEFAULT_MOUNT, K, size, views=views, noise_px=noise_px, seed=seed)
     return results[method].estimate, {
         "used": method,

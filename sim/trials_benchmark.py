@@ -81,24 +81,7 @@ def run_trials_benchmark(
                 scene_set=scene_set,
                 scenes_from=scenes_from,
             )
-            wall = time.perf_counter() - start
-            median = record["trial_s"]["median"]
-            runs.append(
-                {
-                    "method": method,
-                    "method_options": record["method_options"],
-                    "workers": count,
-                    "trials": trials,
-                    "successes": record["successes"],
-                    "wall_s": round(wall, 3),
-                    "trials_wall_s": round(record["wall_s"], 3),
-                    "first_trial_s": round(finished[0] - start, 3) if finished else None,
-                    "trials_per_minute": round(60 * trials / wall, 2),
-                    "steady_trials_per_minute": round(count * 60 / median, 2) if median else None,
-                    "median_trial_s": median,
-                    "median_method_s": record["detection_s"]["median"],
-                }
-            )
+            runs.append(_run_row(method, count, trials, record, start, finished))
     return {
         "trials": trials,
         "size": list(size),
@@ -118,6 +101,29 @@ def run_trials_benchmark(
         "60 / median_trial_s. A worker's first trial includes its renderer start and its "
         "models' loading; a trial is mostly physics (settling the clutter unless the scenes "
         "are stored, the target draw's rehearsals, the gripper's motion).",
+    }
+
+
+def _run_row(
+    method: str, workers: int, trials: int, record: dict[str, Any], start: float, finished: list
+) -> dict[str, Any]:
+    """One run's numbers from its sim record, its start time and its trials' finish times
+    (`time.perf_counter` seconds)."""
+    wall = time.perf_counter() - start
+    median = record["trial_s"]["median"]
+    return {
+        "method": method,
+        "method_options": record["method_options"],
+        "workers": workers,
+        "trials": trials,
+        "successes": record["successes"],
+        "wall_s": round(wall, 3),
+        "trials_wall_s": round(record["wall_s"], 3),
+        "first_trial_s": round(finished[0] - start, 3) if finished else None,
+        "trials_per_minute": round(60 * trials / wall, 2),
+        "steady_trials_per_minute": round(workers * 60 / median, 2) if median else None,
+        "median_trial_s": median,
+        "median_method_s": record["detection_s"]["median"],
     }
 
 

@@ -152,6 +152,27 @@ def _goal_view(robot, count: int, settings: ViewpointSettings, pose: np.ndarray)
     return None
 
 
+def _draw_scene(robot, catalogue, settings: ViewpointSettings, yaw: float, rng):
+    """Step 1 of the module docstring: (objects, poses, draws made, whether the last has a
+    goal view), drawing again (up to 10 times) while a scene has none."""
+    from semgrasp.sim.clutter_scene import scene_objects, settled_scene
+
+    draws, goal = 0, False
+    while not goal and draws < 10:
+        draws += 1
+        count = int(rng.integers(settings.objects[0], settings.objects[1] + 1))
+        objects, poses = settled_scene(
+            scene_objects(catalogue, count, rng),
+            "dense",
+            rng,
+            spawn_radius=settings.spawn_radius,
+        )
+        above = home_pose(poses[:, :2, 3].mean(axis=0), settings.camera_height, robot.hand_eye, yaw)
+        robot.load_scene(objects, poses, above, rng)
+        goal = _goal_view(robot, len(objects), settings, above) is not None
+    return objects, poses, draws, goal
+
+
 def viewpoint_trial(
     index: int,
     seed: int,
@@ -165,27 +186,10 @@ def viewpoint_trial(
     """Run trial `index` of a run seeded `seed` (module docstring). `segment(rgb)` → H×W
     label map replaces the ground-truth semantic image when given. Returns a JSON-ready dict
     (with ``"figure"``: first | middle | final view, when `keep_images`)."""
-    from semgrasp.sim.clutter_scene import scene_objects, settled_scene
-
     start = time.perf_counter()
     rng = np.random.default_rng([seed, index])
     yaw = rng.uniform(-math.pi, math.pi)  # the camera's turn about the vertical, kept throughout
-    draws, goal = 0, False
-    while draws < 10:  # assumption 1 and a goal: the objects fit in a centred view
-        draws += 1
-        count = int(rng.integers(settings.objects[0], settings.objects[1] + 1))
-        objects, poses = settled_scene(
-            scene_objects(catalogue, count, rng),
-            "dense",
-            rng,
-            spawn_radius=settings.spawn_radius,
-        )
-        centre = poses[:, :2, 3].mean(axis=0)
-        above = home_pose(centre, settings.camera_height, robot.hand_eye, yaw)
-        robot.load_scene(objects, poses, above, rng)
-        goal = _goal_view(robot, len(objects), settings, above) is not None
-        if goal:
-            break
+    objects, poses, draws, goal = _draw_scene(robot, catalogue, settings, yaw, rng)
     start_pose, valid = _start_view(robot, objects, poses, settings, yaw, rng)
     robot.load_scene(objects, poses, start_pose, rng)
     tolerance = settings.tolerance_px
@@ -338,12 +342,7 @@ def run_viewpoint_trials(
     from semgrasp.sim.trial_runner import run_calibration, run_trials, shard_indices, trial_record
 
     hand_eye, calibration = run_calibration(
-        settings.size,
-        settings.fovy_deg,
-        seed,
-        calibration_views,
-        calibration_noise_px,
-        calibration_method,
+        settings, seed, calibration_views, calibration_noise_px, calibration_method
     )
     if segmenter:
         load_segmenter(segmenter, segmenter_size, catalogue)  # fail early on a bad checkpoint
