@@ -81,7 +81,8 @@ def section_commands(title: str) -> list[str]:
 
 @pytest.mark.slow
 @pytest.mark.sim
-def test_the_first_worked_examples_run_verbatim(tmp_path, monkeypatch, capsys):
+def test_the_first_worked_examples_run_verbatim(tmp_path, monkeypatch, capsys, shared_fixtures):
+    # `shared_fixtures`: the section converts and benchmarks ../shared's LabelMe fixtures
     from semgrasp.cli import main
 
     monkeypatch.chdir(tmp_path)
