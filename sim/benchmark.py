@@ -40,7 +40,7 @@ class BenchmarkSplit:
 
 @dataclass(frozen=True)
 class TrialSet:
-    """A stored set of grasp-trial scenes (`semgrasp.sim.grasp_scenes`): `file` relative to
+    """A stored set of grasp-trial scenes (`semgrasp.sim.trial_scenes`): `file` relative to
     the benchmarks folder, and its `sha256`."""
 
     file: str
@@ -53,8 +53,10 @@ class TrialSet:
 @dataclass(frozen=True)
 class Benchmark:
     """A benchmark definition. `validate_grasps`: every label is executed as a trial would
-    and kept only if it succeeds (`semgrasp.sim.grasp_validation`); `trials`: its grasp
-    trials' stored scenes by name (``sim grasp --scenes NAME:SET``)."""
+    and kept only if it succeeds (`semgrasp.sim.grasp_validation`); `trials`: its trials'
+    stored scenes by name (``sim grasp --scenes NAME:SET``, ``sim viewpoint --scenes
+    NAME:SET``); `scenes`: its images' settled scenes, stored (`draw_benchmark_scenes`),
+    which `make_benchmark` renders instead of settling them again."""
 
     name: str
     version: int
@@ -63,6 +65,7 @@ class Benchmark:
     splits: dict[str, BenchmarkSplit]
     validate_grasps: bool = False
     trials: dict[str, TrialSet] = field(default_factory=dict)
+    scenes: TrialSet | None = None
 
     def to_json(self) -> dict[str, Any]:
         out = {
@@ -75,7 +78,16 @@ class Benchmark:
         if self.validate_grasps or self.trials:  # v1's definition stays as it was
             out["validate_grasps"] = self.validate_grasps
             out["trials"] = {name: asdict(trial) for name, trial in self.trials.items()}
+        if self.scenes is not None:
+            out["scenes"] = asdict(self.scenes)
         return out
+
+    def scene_indices(self, splits: Sequence[str] | None = None, limit: int | None = None):
+        """The scene indices of `splits` (all: None), each cut to its first `limit`, sorted."""
+        scenes: set[int] = set()
+        for split in splits or self.splits:
+            scenes.update(list(self.splits[split].scenes())[:limit])
+        return sorted(scenes)
 
     def image_sets(self, stems: Sequence[str]) -> dict[str, list[str]]:
         """Each split's members among `stems` (``<name>_<scene:05d>_<view>``), sorted."""
@@ -143,6 +155,7 @@ def load_benchmark(name: str | os.PathLike[str]) -> Benchmark:
             str(key): TrialSet(str(value["file"]), str(value["sha256"]))
             for key, value in dict(raw.get("trials") or {}).items()
         }
+        stored = raw.get("scenes")
         return Benchmark(
             str(raw["name"]),
             int(raw["version"]),
@@ -151,12 +164,13 @@ def load_benchmark(name: str | os.PathLike[str]) -> Benchmark:
             splits,
             bool(raw.get("validate_grasps", False)),
             trials,
+            None if stored is None else TrialSet(str(stored["file"]), str(stored["sha256"])),
         )
     except (KeyError, TypeError, ValueError) as error:
         raise DataError(path, None, f"not a benchmark definition ({error})") from error
 
 
-def trial_scenes(spec: str) -> tuple[Path, str | None]:
+def scene_file(spec: str) -> tuple[Path, str | None]:
     """The scene file that ``sim grasp --scenes SPEC`` names, and the sha256 it must have:
     ``NAME:SET`` is trial set SET of the shipped benchmark NAME (hash-checked), anything else
     a path of the user's (no hash)."""
@@ -200,17 +214,16 @@ def make_benchmark(
             f"{benchmark.name} has no split {', '.join(unknown)} "
             f"(splits: {', '.join(benchmark.splits)})"
         )
-    scenes: set[int] = set()
-    for split in chosen:
-        scenes.update(list(benchmark.splits[split].scenes())[:limit])
     selected = {s: benchmark.splits[s] for s in chosen}
     subset = Benchmark(
         benchmark.name, benchmark.version, benchmark.seed, benchmark.preset, selected
     )
+    scenes = benchmark.scene_indices(chosen, limit)
+    stored = None if benchmark.scenes is None else stored_scenes(benchmark, scenes)
     summary = generate(
         out,
         benchmark.preset,
-        scenes=sorted(scenes),
+        scenes=scenes,
         seed=benchmark.seed,
         workers=workers,
         backend=backend,
@@ -219,6 +232,67 @@ def make_benchmark(
         validate_grasps=benchmark.validate_grasps,
         record={"benchmark": benchmark.to_json(), "splits": chosen, "limit": limit},
         progress=progress,
+        stored_scenes=stored,
     )
     atomic_write_json(Path(out) / "benchmark.json", benchmark.to_json())
     return summary
+
+
+def stored_scenes(benchmark: Benchmark, indices: Sequence[int]) -> dict[int, Any]:
+    """The stored settled scenes `indices` of `benchmark` (its `scenes` file, hash-checked):
+    DataError when the file is another benchmark's or lacks one of them."""
+    from semgrasp.sim.trial_scenes import read_scene_set
+
+    assert benchmark.scenes is not None
+    path = benchmark.scenes.path()
+    scene_set = read_scene_set(path, benchmark.scenes.sha256, kind="images")
+    owner = (scene_set.settings["benchmark"], scene_set.settings["version"], scene_set.seed)
+    if owner != (benchmark.name, benchmark.version, benchmark.seed):
+        raise DataError(path, "settings", f"the scenes of {owner}, not of {benchmark.name}")
+    missing = [i for i in indices if i not in scene_set.scenes]
+    if missing:
+        raise DataError(path, "scenes", f"{len(missing)} scenes missing (the first: {missing[0]})")
+    return {i: scene_set.scenes[i] for i in indices}
+
+
+def _settle_worker(index: int):
+    from semgrasp.core.parallel import worker_state
+    from semgrasp.datasets.catalogue import load_catalogue
+    from semgrasp.sim.synth import settle_scene
+    from semgrasp.sim.trial_scenes import scene_json
+
+    state = worker_state()
+    if "catalogue" not in state:
+        state["catalogue"] = load_catalogue(None)
+    return scene_json(settle_scene(state["preset"], state["seed"], state["catalogue"], index))
+
+
+def draw_benchmark_scenes(
+    name: str | os.PathLike[str],
+    *,
+    workers: int | str = 1,
+    backend: Backend = LOCAL,
+    progress=None,
+):
+    """Every scene of benchmark `name` settled once (`semgrasp.sim.synth.settle_scene`, in
+    fresh worker processes), as the `semgrasp.sim.trial_scenes.SceneSet` of kind ``images``
+    its ``scenes`` file holds (``sim scenes --kind images --benchmark NAME``)."""
+    import numpy as np
+
+    from semgrasp.core.parallel import parallel_map
+    from semgrasp.sim.trial_scenes import SceneSet, scene_from_json
+
+    benchmark = load_benchmark(name)
+    indices = benchmark.scene_indices()
+    state = {"preset": benchmark.preset, "seed": benchmark.seed}
+    drawn = parallel_map(
+        _settle_worker, indices, workers=workers, state=state, spawn=True, fresh=True,
+        backend=backend,
+    )  # fmt: skip
+    scenes = {}
+    for done, item in enumerate(drawn, start=1):
+        scenes[item["index"]] = scene_from_json(item, trial=False)
+        if progress is not None:
+            progress(done, len(indices))
+    settings = {"benchmark": benchmark.name, "version": benchmark.version}
+    return SceneSet(settings, benchmark.seed, np.eye(4), scenes, kind="images")

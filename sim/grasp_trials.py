@@ -56,9 +56,9 @@ from semgrasp.core.parallel import LOCAL, Backend
 from semgrasp.pipelines.methods import METHODS, Method, ModelCache, build_method, zoo_options
 from semgrasp.sim.clutter_scene import TABLE_HALF_SIZE
 from semgrasp.sim.grasp_methods import REHEARSALS, observation_truth, oracle_labels
-from semgrasp.sim.grasp_scenes import GraspScene
 from semgrasp.sim.gripper import DEFAULT_GRIPPER, ParallelGripperSpec
 from semgrasp.sim.robot import Observation, home_pose, tool_pose
+from semgrasp.sim.trial_scenes import TrialScene
 
 OPENINGS = ("predicted", "margin", "full")
 TARGET_RULES = ("executable", "seen")
@@ -297,9 +297,9 @@ def seen_objects(observation: Observation, min_pixels: int) -> list[int]:
 
 def draw_grasp_scene(
     index: int, seed: int, settings: GraspSettings, robot, catalogue
-) -> GraspScene:
+) -> TrialScene:
     """Steps 1–2 of trial `index` of a run seeded `seed` (module docstring): the settled
-    scene, the tool's start pose, the look and the target, as a `GraspScene`. Leaves `robot`
+    scene, the tool's start pose, the look and the target, as a `TrialScene`. Leaves `robot`
     loaded with the scene."""
     from semgrasp.sim.clutter_scene import scene_objects, settled_scene
 
@@ -316,7 +316,7 @@ def draw_grasp_scene(
     rehearsal = Rehearsal(robot, poses, home, observation, settings)
     seen = seen_objects(observation, settings.min_target_pixels)
     target_object, rejected = draw_target(seen, objects, settings, rng, rehearsal)
-    return GraspScene(index, tuple(objects), poses, home, look, target_object, rejected)
+    return TrialScene(index, tuple(objects), poses, home, look, target_object, rejected)
 
 
 def grasp_trial(
@@ -328,10 +328,10 @@ def grasp_trial(
     catalogue,
     *,
     keep_image: bool = False,
-    scene: GraspScene | None = None,
+    scene: TrialScene | None = None,
 ) -> dict[str, Any]:
     """Run trial `index` of a run seeded `seed` (module docstring) — from the stored `scene`
-    when given (`semgrasp.sim.grasp_scenes`), else from the scene `draw_grasp_scene` draws;
+    when given (`semgrasp.sim.trial_scenes`), else from the scene `draw_grasp_scene` draws;
     returns its result as a JSON-ready dict (with ``"figure"``, the drawn view, when
     `keep_image`)."""
     from semgrasp.sim.clutter_scene import perturb_poses
@@ -457,63 +457,6 @@ def _grasp_worker(index: int) -> dict[str, Any]:
     )
 
 
-def _scene_worker(index: int) -> dict[str, Any]:
-    """One trial's scene drawn in a worker process (`draw_grasp_scene`), as JSON."""
-    from semgrasp.core.parallel import worker_state
-    from semgrasp.datasets.catalogue import load_catalogue
-    from semgrasp.sim.grasp_scenes import scene_json
-    from semgrasp.sim.trial_runner import settings_robot
-
-    state = worker_state()
-    settings: GraspSettings = state["settings"]
-    if "catalogue" not in state:
-        state["catalogue"] = load_catalogue(state["catalogue_path"])
-    robot = settings_robot(settings, state["hand_eye"])
-    scene = draw_grasp_scene(index, state["seed"], settings, robot, state["catalogue"])
-    return scene_json(scene)
-
-
-def draw_scene_set(
-    *,
-    settings: GraspSettings = GraspSettings(),
-    trials: int = 200,
-    seed: int = 0,
-    workers: int = 1,
-    backend: Backend = LOCAL,
-    calibration_views: int = 15,
-    calibration_noise_px: float = 0.2,
-    calibration_method: str = "tsai",
-    catalogue: str | None = None,
-    progress=None,
-):
-    """The `semgrasp.sim.grasp_scenes.SceneSet` of trials 0 … `trials` − 1 of a run seeded
-    `seed`: each trial's scene as `draw_grasp_scene` draws it (the same scenes `run_grasp_trials`
-    draws without a scene set), with the run's hand-eye estimate."""
-    from semgrasp.sim.grasp_scenes import SCENE_SETTINGS, SceneSet, scene_from_json
-    from semgrasp.sim.trial_runner import run_calibration, run_trials, settings_json
-
-    hand_eye, _ = run_calibration(
-        settings, seed, calibration_views, calibration_noise_px, calibration_method
-    )
-    state = {
-        "settings": settings,
-        "seed": seed,
-        "catalogue_path": catalogue,
-        "hand_eye": hand_eye.tolist(),
-    }
-    drawn = run_trials(
-        _scene_worker,
-        list(range(trials)),
-        workers=workers,
-        state=state,
-        progress=progress,
-        backend=backend,
-    )
-    kept = {k: v for k, v in settings_json(settings).items() if k in SCENE_SETTINGS}
-    scenes = {item["index"]: scene_from_json(item) for item in drawn}
-    return SceneSet(kept, seed, hand_eye, scenes)
-
-
 def figure_grid(images: list[np.ndarray], columns: int = 3) -> np.ndarray:
     """Images of one size tiled `columns` wide (white where the grid is not full)."""
     height, width = images[0].shape[:2]
@@ -547,7 +490,7 @@ def run_grasp_trials(
     """Run the trials of `shard` out of `trials`; returns (record fields, Fig. 15-style
     figure of the first `figure_trials` trials of the shard, or None).
 
-    With `scene_set` (a `semgrasp.sim.grasp_scenes.SceneSet`), the trials start from its
+    With `scene_set` (a `semgrasp.sim.trial_scenes.SceneSet`), the trials start from its
     stored scenes: its scene settings, seed and hand-eye estimate replace those given (no
     calibration is run), `trials` counts its first scenes, and `scenes_from` (the file and
     its sha256) goes in the record."""
@@ -563,7 +506,7 @@ def run_grasp_trials(
         hand_eye, calibration = run_calibration(
             settings, seed, calibration_views, calibration_noise_px, calibration_method
         )
-        stored: dict[int, GraspScene] = {}
+        stored: dict[int, TrialScene] = {}
         indices = shard_indices(trials, shard)
     else:
         settings, seed = scene_set.trial_settings(settings), scene_set.seed

@@ -118,8 +118,26 @@ def camera_poses(preset: Preset, rng: np.random.Generator) -> list[tuple[str, np
     return views
 
 
+def settle_scene(preset: Preset, seed: int, catalogue: Catalogue, index: int):
+    """Scene `index` of `preset` and `seed` settled on the table, as a
+    `semgrasp.sim.trial_scenes.TrialScene` of a benchmark's images (no tool pose): its
+    objects, their settled poses and the state of the scene's generator after settling,
+    from which the look and the cameras are drawn."""
+    from semgrasp.sim.clutter_scene import scene_objects, settled_scene
+    from semgrasp.sim.trial_scenes import TrialScene
+
+    rng = np.random.default_rng([seed, index])
+    layout = scene_layout(preset, index)
+    count = int(rng.integers(preset.objects[0], preset.objects[1] + 1))
+    objects, poses = settled_scene(scene_objects(catalogue, count, rng), layout, rng)
+    return TrialScene(index, tuple(objects), poses, None, rng.bit_generator.state)
+
+
 class SceneGenerator:
     """Makes the samples of one scene at a time; holds the renderer (one per process).
+
+    With `scenes` (stored settled scenes by index, `settle_scene`'s), a scene among them is
+    rendered from its stored poses instead of being settled again.
 
     With `validate_grasps`, the grasp labels of every view are executed as a grasp trial
     would (`semgrasp.sim.grasp_validation`, at most 8 per object, the rest dropped):
@@ -136,11 +154,12 @@ class SceneGenerator:
         catalogue: Catalogue,
         *,
         validate_grasps: bool = False,
+        scenes: Mapping[int, Any] | None = None,
     ) -> None:
         from semgrasp.sim.clutter_scene import ClutterRenderer
 
         self.preset, self.size, self.seed, self.catalogue = preset, size, seed, catalogue
-        self.validate_grasps = validate_grasps
+        self.validate_grasps, self.scenes = validate_grasps, scenes
         self.renderer = ClutterRenderer(
             size[0], size[1], math.radians(preset.fovy_deg), preset.shader
         )
@@ -148,21 +167,18 @@ class SceneGenerator:
 
     def draw(self, index: int):
         """Scene `index`'s settled objects and rendered views: (layout, objects, T_world_object
-        poses (N, 4, 4), [(view name, `RenderedView`)])."""
-        from semgrasp.sim.clutter_scene import scene_objects, settled_scene
-
-        rng = np.random.default_rng([self.seed, index])
-        layout = scene_layout(self.preset, index)
-        count = int(rng.integers(self.preset.objects[0], self.preset.objects[1] + 1))
-        objects, object_poses = settled_scene(
-            scene_objects(self.catalogue, count, rng), layout, rng
-        )
+        poses (N, 4, 4), [(view name, `RenderedView`)]) — settled here, or taken from the
+        stored scenes when the generator has them."""
+        stored = self.scenes.get(index) if self.scenes is not None else None
+        if stored is None:
+            stored = settle_scene(self.preset, self.seed, self.catalogue, index)
+        objects, object_poses, rng = list(stored.objects), stored.poses, stored.look_rng()
         self.renderer.set_environment(rng)
         self.renderer.set_objects(objects, object_poses, rng)
         views = [
             (name, self.renderer.render(camera)) for name, camera in camera_poses(self.preset, rng)
         ]
-        return layout, objects, object_poses, views
+        return scene_layout(self.preset, index), objects, object_poses, views
 
     def scene(self, index: int) -> list[Sample]:
         from semgrasp.sim.grasp_labels import view_grasps
@@ -243,9 +259,14 @@ def _scene_worker(args: tuple) -> tuple[SceneGenerator, dict[str, Any], Path]:
 
     state = worker_state()
     if "generator" not in state:
-        preset, size, seed, catalogue_path, out, writer_names, validate_grasps = args
+        preset, size, seed, catalogue_path, out, writer_names, validate_grasps, scenes = args
         generator = SceneGenerator(
-            preset, size, seed, load_catalogue(catalogue_path), validate_grasps=validate_grasps
+            preset,
+            size,
+            seed,
+            load_catalogue(catalogue_path),
+            validate_grasps=validate_grasps,
+            scenes=scenes,
         )
         writers = {name: writer_class(name)(out, generator.class_names) for name in writer_names}
         state.update(generator=generator, writers=writers, out=Path(out))
@@ -332,6 +353,7 @@ def generate(
     image_sets: Callable[[list[str]], dict[str, list[str]]] | None = None,
     record: Mapping[str, Any] | None = None,
     progress=None,
+    stored_scenes: Mapping[int, Any] | None = None,
 ) -> SynthSummary:
     """Generate `scenes` scenes of `preset` into `out`; `size` is (width, height) in pixels.
 
@@ -343,6 +365,9 @@ def generate(
     With `validate_grasps`, every grasp label is executed in physics; successes are written as
     the instances' grasps, failures as the images' negative grasps, and the record counts
     the trials (`grasp_trials`; successes are `grasps`, failures `negative_grasps`).
+
+    `stored_scenes` (settled scenes by index, `settle_scene`'s, e.g. a benchmark's stored
+    set) are rendered from their stored poses, not settled again.
 
     The views of the first `preview` scenes are also drawn to ``OUT/preview/<stem>.png``
     (image | class map | grasps). The scenes are rendered by `workers` spawned processes
@@ -368,6 +393,9 @@ def generate(
             image_sets=image_sets,
             record=record,
             progress=progress,
+            scenes=None
+            if stored_scenes is None
+            else {i: stored_scenes[i] for i in indices if i in stored_scenes},
         )
 
 
@@ -387,6 +415,7 @@ def _generate(
     image_sets: Callable[[list[str]], dict[str, list[str]]] | None,
     record: Mapping[str, Any] | None,
     progress,
+    scenes: Mapping[int, Any] | None,
 ) -> SynthSummary:
     from semgrasp.core.parallel import parallel_map
     from semgrasp.datasets.formats import writer_class
@@ -404,7 +433,7 @@ def _generate(
     for writer in writers.values():
         writer.prepare()
     state = {
-        "args": (spec, size, seed, catalogue_path, str(out), writer_names, validate_grasps),
+        "args": (spec, size, seed, catalogue_path, str(out), writer_names, validate_grasps, scenes),
         "preview": preview,
     }
     parts: list[tuple[str, dict[str, Any]]] = []

@@ -99,6 +99,66 @@ def run_trials(
     return results
 
 
+def _scene_worker(index: int) -> dict[str, Any]:
+    """One trial's scene drawn in a worker process (the run's `draw`), as JSON."""
+    from semgrasp.core.parallel import worker_state
+    from semgrasp.datasets.catalogue import load_catalogue
+    from semgrasp.sim.trial_scenes import scene_json
+
+    state = worker_state()
+    if "catalogue" not in state:
+        state["catalogue"] = load_catalogue(state["catalogue_path"])
+    robot = settings_robot(state["settings"], state["hand_eye"])
+    return scene_json(
+        state["draw"](index, state["seed"], state["settings"], robot, state["catalogue"])
+    )
+
+
+def draw_scene_set(
+    kind: str,
+    draw: Callable,
+    settings: Any,
+    *,
+    trials: int,
+    seed: int = 0,
+    workers: int = 1,
+    backend: Backend = LOCAL,
+    calibration_views: int = 15,
+    calibration_noise_px: float = 0.2,
+    calibration_method: str = "tsai",
+    catalogue: str | None = None,
+    progress: Callable[[int, int], None] | None = None,
+):
+    """The `semgrasp.sim.trial_scenes.SceneSet` of `kind` (``grasp`` / ``viewpoint``) of
+    trials 0 … `trials` − 1 of a run seeded `seed`: each trial's scene as ``draw(index, seed,
+    settings, robot, catalogue)`` (a module-level function, e.g.
+    `semgrasp.sim.grasp_trials.draw_grasp_scene`) draws it — the scenes the trials draw
+    without a scene set — with the run's hand-eye estimate."""
+    from semgrasp.sim.trial_scenes import KINDS, SceneSet, scene_from_json
+
+    hand_eye, _ = run_calibration(
+        settings, seed, calibration_views, calibration_noise_px, calibration_method
+    )
+    state = {
+        "draw": draw,
+        "settings": settings,
+        "seed": seed,
+        "catalogue_path": catalogue,
+        "hand_eye": hand_eye.tolist(),
+    }
+    drawn = run_trials(
+        _scene_worker,
+        list(range(trials)),
+        workers=workers,
+        state=state,
+        progress=progress,
+        backend=backend,
+    )
+    kept = {k: v for k, v in settings_json(settings).items() if k in KINDS[kind].settings}
+    scenes = {item["index"]: scene_from_json(item) for item in drawn}
+    return SceneSet(kept, seed, hand_eye, scenes, kind=kind)
+
+
 def draw_caption(canvas: np.ndarray, text: str, colour: tuple[int, int, int]) -> None:
     """Write `text` in `colour` on a white band at the top left of RGB `canvas` (in place)."""
     import cv2

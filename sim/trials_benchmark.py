@@ -53,10 +53,10 @@ def run_trials_benchmark(
     settings = GraspSettings(size=size)
     scene_set, scenes_from = None, None
     if scenes is not None:
-        from semgrasp.sim.benchmark import trial_scenes
-        from semgrasp.sim.grasp_scenes import read_scene_set
+        from semgrasp.sim.benchmark import scene_file
+        from semgrasp.sim.trial_scenes import read_scene_set
 
-        scene_set = read_scene_set(*trial_scenes(scenes))
+        scene_set = read_scene_set(*scene_file(scenes))
         scenes_from = {"file": str(scenes), "sha256": scene_set.sha256}
         size, seed = tuple(scene_set.settings["size"]), scene_set.seed
     runs = []

@@ -49,6 +49,7 @@ import numpy as np
 from semgrasp.core.class_match import ClassOrderNote
 from semgrasp.core.parallel import LOCAL, Backend
 from semgrasp.sim.robot import home_pose
+from semgrasp.sim.trial_scenes import TrialScene
 from semgrasp.sim.viewpoint import ViewpointMove, binarise, drop_small_regions, plan_move
 
 ARROW_COLOURS = {"border": (230, 30, 30), "centring": (30, 90, 240), "final": (30, 180, 60)}
@@ -152,14 +153,16 @@ def _goal_view(robot, count: int, settings: ViewpointSettings, pose: np.ndarray)
     return None
 
 
+SCENE_DRAWS = 10  # scene draws a trial makes at most, looking for one with a goal view
+
+
 def _draw_scene(robot, catalogue, settings: ViewpointSettings, yaw: float, rng):
-    """Step 1 of the module docstring: (objects, poses, draws made, whether the last has a
-    goal view), drawing again (up to 10 times) while a scene has none."""
+    """Step 1 of the module docstring: (objects, poses, draws rejected for want of a goal
+    view), drawing again (up to `SCENE_DRAWS` times) while a scene has none."""
     from semgrasp.sim.clutter_scene import scene_objects, settled_scene
 
-    draws, goal = 0, False
-    while not goal and draws < 10:
-        draws += 1
+    rejected = 0
+    while rejected < SCENE_DRAWS:
         count = int(rng.integers(settings.objects[0], settings.objects[1] + 1))
         objects, poses = settled_scene(
             scene_objects(catalogue, count, rng),
@@ -169,8 +172,26 @@ def _draw_scene(robot, catalogue, settings: ViewpointSettings, yaw: float, rng):
         )
         above = home_pose(poses[:, :2, 3].mean(axis=0), settings.camera_height, robot.hand_eye, yaw)
         robot.load_scene(objects, poses, above, rng)
-        goal = _goal_view(robot, len(objects), settings, above) is not None
-    return objects, poses, draws, goal
+        if _goal_view(robot, len(objects), settings, above) is not None:
+            break
+        rejected += 1
+    return objects, poses, rejected
+
+
+def draw_viewpoint_scene(
+    index: int, seed: int, settings: ViewpointSettings, robot, catalogue
+) -> TrialScene:
+    """Steps 1–2 of trial `index` of a run seeded `seed` (module docstring): the settled
+    scene, the start pose and the look, as a `TrialScene` with no target whose
+    `rejected_targets` counts the scene draws without a goal view (`SCENE_DRAWS`: none had
+    one, the last is kept)."""
+    rng = np.random.default_rng([seed, index])
+    yaw = rng.uniform(-math.pi, math.pi)  # the camera's turn about the vertical, kept throughout
+    objects, poses, rejected = _draw_scene(robot, catalogue, settings, yaw, rng)
+    start_pose, _ = _start_view(robot, objects, poses, settings, yaw, rng)
+    return TrialScene(
+        index, tuple(objects), poses, start_pose, rng.bit_generator.state, None, rejected
+    )
 
 
 def viewpoint_trial(
@@ -182,21 +203,26 @@ def viewpoint_trial(
     segment=None,
     *,
     keep_images: bool = False,
+    scene: TrialScene | None = None,
 ) -> dict[str, Any]:
-    """Run trial `index` of a run seeded `seed` (module docstring). `segment(rgb)` → H×W
-    label map replaces the ground-truth semantic image when given. Returns a JSON-ready dict
-    (with ``"figure"``: first | middle | final view, when `keep_images`)."""
+    """Run trial `index` of a run seeded `seed` (module docstring) — from the stored `scene`
+    when given (`semgrasp.sim.trial_scenes`), else from the one `draw_viewpoint_scene`
+    draws. `segment(rgb)` → H×W label map replaces the ground-truth semantic image when
+    given. Returns a JSON-ready dict (with ``"figure"``: first | middle | final view, when
+    `keep_images`)."""
     start = time.perf_counter()
-    rng = np.random.default_rng([seed, index])
-    yaw = rng.uniform(-math.pi, math.pi)  # the camera's turn about the vertical, kept throughout
-    objects, poses, draws, goal = _draw_scene(robot, catalogue, settings, yaw, rng)
-    start_pose, valid = _start_view(robot, objects, poses, settings, yaw, rng)
-    robot.load_scene(objects, poses, start_pose, rng)
+    if scene is None:
+        scene = draw_viewpoint_scene(index, seed, settings, robot, catalogue)
+    objects, poses = list(scene.objects), scene.poses
+    robot.load_scene(objects, poses, scene.home, scene.look_rng())
     tolerance = settings.tolerance_px
     views: list[tuple[np.ndarray, ViewpointMove]] = []
     phases: list[str] = []
     path = 0.0
     observation = robot.observe()
+    full, partial = view_coverage(observation.segmentation, len(objects))
+    valid = bool(full and partial)  # assumption 2 held at the start
+    goal = scene.rejected_targets < SCENE_DRAWS
     for step in range(settings.max_steps + 1):
         semantic = observation.semantic if segment is None else segment(observation.rgb)
         semantic = drop_small_regions(semantic, settings.min_region_px)
@@ -232,7 +258,7 @@ def viewpoint_trial(
         "index": index,
         "objects": len(objects),
         "start_valid": valid,
-        "scene_draws": draws,
+        "scene_draws": min(scene.rejected_targets + 1, SCENE_DRAWS),
         "goal_view": goal,  # False: none of the draws had one (no strategy could succeed)
         "success": bool(success),
         "steps": moves,
@@ -296,6 +322,7 @@ def _viewpoint_worker(index: int) -> dict[str, Any]:
         state["catalogue"],
         state["segment"],
         keep_images=index in state["figure_trials"],
+        scene=state["scenes"].get(index),
     )
 
 
@@ -336,18 +363,33 @@ def run_viewpoint_trials(
     catalogue: str | None = None,
     figure_trials: int = 10,
     progress=None,
+    scene_set=None,
+    scenes_from: dict[str, str] | None = None,
 ) -> tuple[dict[str, Any], dict[int, np.ndarray]]:
     """Run the trials of `shard` out of `trials`; returns (record fields, {trial index:
-    first | middle | final figure} for the shard's first `figure_trials` trials)."""
+    first | middle | final figure} for the shard's first `figure_trials` trials).
+
+    With `scene_set` (a `semgrasp.sim.trial_scenes.SceneSet` of viewpoint scenes), the trials
+    start from its stored scenes, as `semgrasp.sim.grasp_trials.run_grasp_trials` does."""
     from semgrasp.sim.trial_runner import run_calibration, run_trials, shard_indices, trial_record
 
-    hand_eye, calibration = run_calibration(
-        settings, seed, calibration_views, calibration_noise_px, calibration_method
-    )
     if segmenter:
         load_segmenter(segmenter, segmenter_size, catalogue)  # fail early on a bad checkpoint
-    indices = shard_indices(trials, shard)
+    if scene_set is None:
+        hand_eye, calibration = run_calibration(
+            settings, seed, calibration_views, calibration_noise_px, calibration_method
+        )
+        stored: dict[int, TrialScene] = {}
+        indices = shard_indices(trials, shard)
+    else:
+        settings, seed = scene_set.trial_settings(settings), scene_set.seed
+        hand_eye = scene_set.hand_eye
+        calibration = {"stored": "the scene set's hand-eye estimate", **(scenes_from or {})}
+        scene_set.check_classes(catalogue)
+        stored = scene_set.shard(trials, shard)
+        indices = sorted(stored)
     state = {
+        "scenes": stored,
         "settings": settings,
         "seed": seed,
         "catalogue_path": catalogue,
@@ -362,7 +404,11 @@ def run_viewpoint_trials(
     )
     wall = time.perf_counter() - begin
     figures = {r["index"]: r.pop("figure") for r in results if "figure" in r}
-    head = {"method": "segmenter" if segmenter else "oracle", "segmenter": segmenter}
+    head = {
+        "method": "segmenter" if segmenter else "oracle",
+        "segmenter": segmenter,
+        "scenes": scenes_from,
+    }
     record = trial_record(
         head,
         results,

@@ -58,9 +58,9 @@ def test_tiny_demo_runs_end_to_end(tmp_path, capsys):
     for name in ("eval-grasp-image.json", "eval-task-grasp.json", "sim-viewpoint.json"):
         assert json.loads((runs / name).read_text())["kind"]
     assert any((out / "report").iterdir())
-    # Outcomes a broken model, metric or robot cannot reach (measured on this seed: MIoU 0.30
-    # and 0.36, grasp accuracy 1.0, oracle 1 of 1 lifted, mAP@.5 0.50; the bounds leave room
-    # for another machine's floating point, not for a zero):
+    # Outcomes a broken model, metric or robot cannot reach (measured on this seed, clutter-v2's
+    # first 2 test scenes: MIoU 0.28 and 0.29, grasp 1 of 2 image-wise, oracle 1 of 1 lifted,
+    # mAP@.5 0.53; the bounds leave room for another machine's floating point, not for a zero):
     for name in ("improved-deeplabv3plus", "deeplabv3plus-mobilenetv2"):
         assert json.loads((runs / f"eval-seg-{name}.json").read_text())["miou"] > 0.2
     assert json.loads((runs / "eval-grasp-image.json").read_text())["folds"][0]["correct"] >= 1

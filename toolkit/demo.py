@@ -25,7 +25,7 @@ MARKER = "demo.json"  # the record a finished or started demo leaves in its fold
 @dataclass(frozen=True)
 class DemoProfile:
     """Sizes of a demo run. `scenes`: the demo's own generated scenes (conversion, training);
-    `test_scenes`: scenes of each clutter-v1 test split regenerated for scoring the zoo; pixel
+    `test_scenes`: scenes of each clutter-v2 test split regenerated for scoring the zoo; pixel
     sizes are network input sides; epochs are passes over the training images; trials are
     simulated episodes (`workers` processes)."""
 
@@ -46,7 +46,7 @@ PROFILES: dict[str, DemoProfile] = {
     # sized for ≤ 12 minutes on a 2-core laptop CPU (docs/demo.md has the timings)
     "default": DemoProfile(
         scenes=30,
-        test_scenes=20,
+        test_scenes=10,
         seg_size=96,
         scratch_epochs=8,
         finetune_epochs=2,
@@ -58,7 +58,7 @@ PROFILES: dict[str, DemoProfile] = {
     # every stage at the smallest size that still exercises it: for the tests
     "tiny": DemoProfile(
         scenes=4,
-        test_scenes=1,
+        test_scenes=2,
         seg_size=32,
         scratch_epochs=1,
         finetune_epochs=1,
@@ -95,7 +95,7 @@ def demo_steps(out: Path, profile: DemoProfile, seed: int = 0) -> list[DemoStep]
     benchmark and run the trials; short trainings (from scratch and fine-tuning from the zoo)
     show the training path on the demo's own data."""
     data, runs = out / "data", out / "runs"
-    demo, labelme, bench = data / "demo", data / "labelme", data / "clutter-v1-test"
+    demo, labelme, bench = data / "demo", data / "labelme", data / "clutter-v2-test"
 
     def phases(epochs: int, freeze: str = "") -> str:
         return (
@@ -110,21 +110,14 @@ def demo_steps(out: Path, profile: DemoProfile, seed: int = 0) -> list[DemoStep]
 
     sim = ["--seed", str(seed), "--workers", str(profile.workers), "--quiet"]
 
-    def grasp_trials(preset: str) -> list[str]:
-        """clutter-v2's stored trial scenes for `preset` and the seed (the same trials on every
-        machine), or, for a seed it has none of, trials drawn here."""
+    def stored_or_drawn(stored: str, *drawn: str) -> list[str]:
+        """clutter-v2's stored trial scenes `stored` (the same trials on every machine), or,
+        where it has none (another seed), trials drawn here with the options `drawn`."""
         from semgrasp.sim.benchmark import load_benchmark
 
-        stored = f"{preset}-s{seed}"
         if stored in load_benchmark("clutter-v2").trials:
-            return [
-                "--scenes",
-                f"clutter-v2:{stored}",
-                "--workers",
-                str(profile.workers),
-                "--quiet",
-            ]
-        return ["--preset", preset, *sim]
+            return ["--scenes", f"clutter-v2:{stored}", *sim[2:]]
+        return [*drawn, *sim]
 
     steps = [
         DemoStep("doctor", ["doctor", "--json", str(runs / "doctor.json")]),
@@ -151,9 +144,10 @@ def demo_steps(out: Path, profile: DemoProfile, seed: int = 0) -> list[DemoStep]
             + ["--overwrite", "--quiet"],
         ),
         DemoStep(
-            "regenerate the first scenes of clutter-v1's test splits",
-            ["synth", "--benchmark", "clutter-v1", str(bench), "--splits", "test,test_iw,test_ow"]
-            + ["--limit", str(profile.test_scenes), "--overwrite", "--quiet"],
+            "regenerate the first scenes of clutter-v2's test splits",
+            ["synth", "--benchmark", "clutter-v2", str(bench), "--splits", "test,test_iw,test_ow"]
+            + ["--limit", str(profile.test_scenes), "--workers", str(profile.workers)]
+            + ["--overwrite", "--quiet"],
         ),
         DemoStep(
             "train the improved DeepLabV3+ from scratch (short)",
@@ -187,7 +181,7 @@ def demo_steps(out: Path, profile: DemoProfile, seed: int = 0) -> list[DemoStep]
     for zoo_name, builder, options in segmenters:
         steps += [
             DemoStep(
-                f"score zoo:{zoo_name} on clutter-v1 test",
+                f"score zoo:{zoo_name} on clutter-v2 test",
                 ["eval", "seg", "--checkpoint", f"zoo:{zoo_name}", "--data", str(bench)]
                 + ["--split", "test", "--device", "cpu"]
                 + ["--out", str(runs / f"eval-seg-{zoo_name}.json")],
@@ -202,7 +196,7 @@ def demo_steps(out: Path, profile: DemoProfile, seed: int = 0) -> list[DemoStep]
         ]
     steps.append(
         DemoStep(
-            "score the fine-tuned segmenter on clutter-v1 test",
+            "score the fine-tuned segmenter on clutter-v2 test",
             ["eval", "seg", "--checkpoint", str(runs / "seg-finetuned/checkpoints/last.pt")]
             + ["--data", str(bench), "--split", "test", "--device", "cpu"]
             + ["--out", str(runs / "eval-seg-finetuned.json")],
@@ -211,14 +205,14 @@ def demo_steps(out: Path, profile: DemoProfile, seed: int = 0) -> list[DemoStep]
     for split, kind in (("test_iw", "image"), ("test_ow", "object")):
         steps.append(
             DemoStep(
-                f"score zoo:grconvnet {kind}-wise (clutter-v1 {split})",
+                f"score zoo:grconvnet {kind}-wise (clutter-v2 {split})",
                 ["eval", "grasp", "--checkpoint", "zoo:grconvnet", "--data", str(bench)]
                 + ["--split", split, "--out", str(runs / f"eval-grasp-{kind}.json")],
             )
         )
     steps += [
         DemoStep(
-            "score zoo:ssdlite (the SSD-GRCNN / YOLO–GG detector) on clutter-v1 test",
+            "score zoo:ssdlite (the SSD-GRCNN / YOLO–GG detector) on clutter-v2 test",
             ["eval", "det", "--checkpoint", "zoo:ssdlite", "--data", str(bench), "--split", "test"]
             + ["--out", str(runs / "eval-det-ssdlite.json")],
         ),
@@ -229,7 +223,8 @@ def demo_steps(out: Path, profile: DemoProfile, seed: int = 0) -> list[DemoStep]
         ),
         DemoStep(
             "simulated viewpoint adjustment (the zoo's segmenter)",
-            ["sim", "viewpoint", "--trials", str(profile.viewpoint_trials), *sim]
+            ["sim", "viewpoint", "--trials", str(profile.viewpoint_trials)]
+            + stored_or_drawn(f"viewpoint-s{seed}")
             + ["--segmenter", "--out", str(runs / "sim-viewpoint.json")],
         ),
     ]
@@ -238,14 +233,16 @@ def demo_steps(out: Path, profile: DemoProfile, seed: int = 0) -> list[DemoStep]
             DemoStep(
                 f"simulated grasp trials: {method}",
                 ["sim", "grasp", "--method", method, "--trials", str(profile.grasp_trials)]
-                + [*grasp_trials("dense"), "--out", str(runs / f"sim-grasp-{method}.json")],
+                + stored_or_drawn(f"dense-s{seed}", "--preset", "dense")
+                + ["--out", str(runs / f"sim-grasp-{method}.json")],
             )
         )
     steps.append(
         DemoStep(
             "simulated grasp trials: mask-grcnn on stacked scenes",
             ["sim", "grasp", "--method", "mask-grcnn", "--trials", str(profile.grasp_trials)]
-            + [*grasp_trials("stacked"), "--out", str(runs / "sim-grasp-mask-grcnn-stacked.json")],
+            + stored_or_drawn(f"stacked-s{seed}", "--preset", "stacked")
+            + ["--out", str(runs / "sim-grasp-mask-grcnn-stacked.json")],
         )
     )
     steps.append(

@@ -6,8 +6,10 @@
 # - views like the viewpoint trials' start (s1: top-down from 0.5-0.6 m, 10-22 cm off the
 #   pile, the table's edge and the floor in view) in train, val and test;
 # - 4x v1's training scenes; semgrasp's forward shader pack (no start-up lookup table);
-# - the grasp trials' scenes stored (sim grasp --scenes clutter-v2:SET): settled once, so every
-#   machine starts every trial from the same state; each file is checked by its sha256.
+# - the images' scenes stored (scenes: every scene's settled objects, sim scenes --kind images)
+#   and the trials' (sim grasp / sim viewpoint --scenes clutter-v2:SET): settled once, so every
+#   machine renders every image and starts every trial from the same state; each file is
+#   checked by its sha256.
 # `semgrasp synth --benchmark clutter-v2 OUT` regenerates the images and labels bit for bit on
 # one machine (any --workers); scene i is drawn from default_rng([seed, i]).
 name: clutter-v2
@@ -33,8 +35,11 @@ splits:
   val: {scenes: [1440, 1520], views: [t, o1, o2, s1]}
   test: {scenes: [1520, 1680], views: [t, o1, o2, s1], kind: object}
   test_ow: {scenes: [1520, 1680], views: [o2], kind: object}
+scenes: {file: clutter-v2/scenes.json.gz, sha256: 17e92adf6a18d549ea96e33600d57160099bd535ba28e5aedc976883282bb7c8}
 trials:
   dense-s0: {file: clutter-v2/dense-s0.json.gz, sha256: 8c099f6bd25e785f11453d160609d30a3180984a3291dab4f5694d11306a849e}
   dense-s1: {file: clutter-v2/dense-s1.json.gz, sha256: f7248ef517ea621a7f749df5c95e7bd71a7e491b8db137f8a48c6d0011fed481}
   stacked-s0: {file: clutter-v2/stacked-s0.json.gz, sha256: 1f05e7eca0033447ff38c494667336627738ab4a55719c34200a81b0862a9286}
   stacked-s1: {file: clutter-v2/stacked-s1.json.gz, sha256: 9aed6a792701d891c58e6875f5aa3b56038ab31afb938288d6e75a1ce2581dc9}
+  viewpoint-s0: {file: clutter-v2/viewpoint-s0.json.gz, sha256: e8b989d94768687b46a81630d2396debd0a8d38b52a56a0944480e6c9de7a2dd}
+  viewpoint-s1: {file: clutter-v2/viewpoint-s1.json.gz, sha256: 817ae7168e2ce428219951ec7798d2923c5d5c5045d8d2368681ca505b8041c0}

@@ -158,6 +158,40 @@ def test_sim_scenes_then_sim_grasp_from_them(tmp_path, capsys):
     assert "--preset, --objects: with --scenes the scene file says these" in capsys.readouterr().err
 
 
+@pytest.mark.sim
+@pytest.mark.slow
+def test_sim_scenes_then_sim_viewpoint_from_them_and_the_shipped_sets(tmp_path, capsys):
+    scenes = tmp_path / "viewpoint.json.gz"
+    common = ["--trials", "2", "--quiet"]
+    assert main(["sim", "scenes", "--kind", "viewpoint", *common, "--out", str(scenes)]) == 0
+    assert "2 viewpoint scenes (seed 0)" in capsys.readouterr().out
+    argv = ["sim", "viewpoint", "--trials", "2", "--quiet", "--figures", "0"]
+    assert main([*argv, "--scenes", str(scenes), "--out", str(tmp_path / "a.json")]) == 0
+    live = tmp_path / "live.json"
+    assert main([*argv, "--out", str(live)]) == 0
+    stored, drawn = (json.loads((tmp_path / n).read_text()) for n in ("a.json", "live.json"))
+    assert stored["scenes"]["file"] == str(scenes) and drawn["scenes"] is None
+    keys = ("success", "steps", "phases", "scene_draws", "goal_view", "start_valid")
+    assert [[t[k] for k in keys] for t in stored["trials"]] == [
+        [t[k] for k in keys] for t in drawn["trials"]
+    ]
+    shipped = tmp_path / "shipped.json"
+    assert main([*argv, "--scenes", "clutter-v2:viewpoint-s1", "--out", str(shipped)]) == 0
+    record = json.loads(shipped.read_text())
+    assert record["seed"] == 1 and record["successes"] == 2  # true semantics: both centred
+    assert main([*argv, "--scenes", str(scenes), "--seed", "3", "--out", str(shipped)]) == 1
+    assert "--seed: with --scenes the scene file says these" in capsys.readouterr().err
+    grasp = ["sim", "grasp", "--scenes", str(scenes), "--trials", "1", "--quiet"]
+    assert main([*grasp, "--out", str(tmp_path / "g.json")]) == 1
+    assert "not a file of grasp-trial scenes (a file of viewpoint-trial scenes)" in (
+        capsys.readouterr().err
+    )
+    images = ["sim", "scenes", "--kind", "images", "--out", str(tmp_path / "i.json")]
+    assert main(images) == 1
+    assert "--benchmark NAME goes with --kind images" in capsys.readouterr().err
+    assert not (tmp_path / "g.json").exists() and not (tmp_path / "i.json").exists()
+
+
 @pytest.mark.parametrize(
     "arguments",
     [["--rule", "paper", "--margin", "3"], ["--margin", "-1"]],

@@ -182,8 +182,8 @@ def _without_times(result):
 def test_a_stored_scene_replays_its_trial_exactly(renderer, tmp_path):
     import json
 
-    from semgrasp.sim.grasp_scenes import scene_from_json, scene_json
     from semgrasp.sim.grasp_trials import draw_grasp_scene
+    from semgrasp.sim.trial_scenes import scene_from_json, scene_json
 
     settings = GraspSettings(objects=5, size=SIZE, hold_time=0.5)
     catalogue = load_catalogue()
@@ -233,6 +233,22 @@ def test_a_viewpoint_trial_is_deterministic_and_consistent(renderer):
     assert first["phases"][0] == "border"
     assert first["success"] is True and first["final_phase"] == "final"
     assert first["objects_not_fully_in_view"] == 0 and first["steps"] <= 12
+
+
+def test_a_stored_viewpoint_scene_replays_its_trial_exactly(renderer):
+    import json
+
+    from semgrasp.sim.trial_scenes import scene_from_json, scene_json
+    from semgrasp.sim.viewpoint_trials import draw_viewpoint_scene
+
+    settings = ViewpointSettings(size=SIZE, max_steps=12)
+    catalogue = load_catalogue()
+    live = viewpoint_trial(2, 0, settings, EyeInHandRobot(renderer), catalogue)
+    scene = draw_viewpoint_scene(2, 0, settings, EyeInHandRobot(renderer), catalogue)
+    stored = scene_from_json(json.loads(json.dumps(scene_json(scene))))
+    assert stored.target_object is None and live["scene_draws"] == stored.rejected_targets + 1
+    replayed = viewpoint_trial(2, 0, settings, EyeInHandRobot(renderer), catalogue, scene=stored)
+    assert _without_times(replayed) == _without_times(live) and live["success"] is True
 
 
 class _RaisedSurface:

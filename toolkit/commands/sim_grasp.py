@@ -143,10 +143,10 @@ def run(args: argparse.Namespace) -> int:
     }
     scene_set, scenes_from = None, None
     if args.scenes:
-        from semgrasp.sim.benchmark import trial_scenes
-        from semgrasp.sim.grasp_scenes import read_scene_set
+        from semgrasp.sim.benchmark import scene_file
+        from semgrasp.sim.trial_scenes import read_scene_set
 
-        path, expected = trial_scenes(args.scenes)
+        path, expected = scene_file(args.scenes)
         scene_set = read_scene_set(path, expected)
         scenes_from = {"file": str(args.scenes), "sha256": scene_set.sha256}
     with progress_bar(f"sim grasp {args.method}", quiet=args.quiet) as progress:

@@ -58,6 +58,14 @@ def configure(parser: argparse.ArgumentParser) -> None:
         metavar="N",
         help="draw first | middle | final views of the first N trials (default 10)",
     )
+    parser.add_argument(
+        "--scenes",
+        default=None,
+        metavar="FILE",
+        help="start every trial from the stored scenes of FILE (`semgrasp sim scenes --kind "
+        "viewpoint`), or of a shipped benchmark's set NAME:SET (clutter-v2:viewpoint-s0, "
+        "hash-checked): its size, seed and hand-eye estimate replace those options",
+    )
     add_run_options(parser, trials=20, out="runs/sim/viewpoint.json")
 
 
@@ -74,6 +82,18 @@ def run(args: argparse.Namespace) -> int:
     from semgrasp.sim.viewpoint_trials import ViewpointSettings, run_viewpoint_trials
 
     shard, size = check_run_options(args)
+    given = [
+        flag
+        for flag, value in (
+            ("--seed", args.seed or None),  # 0 is the default
+            ("--size", None if args.size == "160x120" else args.size),
+        )
+        if value is not None
+    ]
+    if args.scenes and given:
+        raise SemgraspError(
+            f"{', '.join(given)}: with --scenes the scene file says these; leave them out"
+        )
     if args.max_steps < 1 or args.step <= 0:
         raise SemgraspError("--max-steps: at least 1; --step: positive")
     if args.min_region < 0:
@@ -90,6 +110,13 @@ def run(args: argparse.Namespace) -> int:
         margin_px=args.margin,
         shader=args.shader,
     )
+    scene_set, scenes_from = None, None
+    if args.scenes:
+        from semgrasp.sim.benchmark import scene_file
+        from semgrasp.sim.trial_scenes import read_scene_set
+
+        scene_set = read_scene_set(*scene_file(args.scenes), kind="viewpoint")
+        scenes_from = {"file": str(args.scenes), "sha256": scene_set.sha256}
     with progress_bar("sim viewpoint", quiet=args.quiet) as progress:
         record, figures = run_viewpoint_trials(
             settings=settings,
@@ -102,6 +129,8 @@ def run(args: argparse.Namespace) -> int:
             segmenter_size=args.segmenter_size,
             figure_trials=args.figures,
             progress=progress,
+            scene_set=scene_set,
+            scenes_from=scenes_from,
             **calibration_options(args),
         )
     out = Path(args.out)
@@ -113,7 +142,8 @@ def run(args: argparse.Namespace) -> int:
     low, high = record["success_rate_ci95"]
     steps = record["steps"]["mean"]
     Console().print(
-        f"viewpoint: {record['successes']}/{record['trials_scored']} "
+        f"viewpoint{f' (scenes {args.scenes})' if args.scenes else ''}: "
+        f"{record['successes']}/{record['trials_scored']} "
         f"({100 * record['success_rate']:.1f} %, 95 % CI {100 * low:.1f}–{100 * high:.1f} %), "
         f"{'n/a' if steps is None else f'{steps:.1f}'} moves on average when successful; "
         f"{record['trials_per_minute']:.1f} trials/min; record {out}",

@@ -1,21 +1,25 @@
-"""Grasp-trial scenes as data: the start state of each trial, drawn once and stored.
+"""Simulated scenes as data: the start state of each trial (or benchmark scene), drawn once
+and stored.
 
-A `GraspScene` is what steps 1–2 of a grasp trial (`semgrasp.sim.grasp_trials`) decide before
-any method runs: the objects (sampled sizes, colours, physics), their settled poses, the tool's
-start pose, the renderer's draws (the state of the trial's numpy generator when the look is
-drawn: lighting, table, textures) and the target drawn by the protocol. Settling and the
-target draw run PhysX, whose floating-point detail differs between CPUs, so two machines that
-draw the scenes themselves start their trials from different states; two machines that read
-one scene file (`semgrasp sim scenes`, then ``sim grasp --scenes FILE``) start every trial
-from the same one — the objects at the same poses to the last bit — and differ only in how
-the trial itself executes.
+A `TrialScene` is what a trial decides before any method runs: the objects (sampled sizes,
+colours, physics), their settled poses, the renderer's draws (the state of the scene's numpy
+generator when the look is drawn: lighting, table, textures) and, for a trial, the tool's
+start pose, the target the protocol drew and the draws it rejected. Settling runs PhysX (and
+the grasp trials' target draw rehearses grasps in it), whose floating-point detail differs
+between CPUs, so two machines that draw the scenes themselves start from different states;
+two machines that read one scene file start from the same one — the objects at the same
+poses to the last bit — and differ only in what runs after.
 
-The file is JSON (kind ``sim.grasp_scenes``): the scene settings, the seed, the run's hand-eye
-estimate, and per trial its objects, poses (rows of T_world_object, metres), the tool pose,
-the look and the target. Floats are written as Python's shortest round-trip form, so reading
-gives back the very float64 values; the JSON text is a function of the scenes only (no time
-or host in it), so its sha256 names them. A name ending ``.gz`` is that text gzipped (the
-hash is still the text's, whatever the compressor).
+Three kinds of file (`KINDS`), one format: ``sim.grasp_scenes`` (`semgrasp sim scenes`, then
+``sim grasp --scenes FILE``), ``sim.viewpoint_scenes`` (``sim scenes --kind viewpoint``, then
+``sim viewpoint --scenes FILE``) and ``sim.image_scenes`` (a benchmark's settled scenes, which
+`semgrasp synth --benchmark` renders and labels). The file is JSON: the kind, the settings the
+scenes depend on, the seed, the run's hand-eye estimate, and per scene its objects, poses
+(rows of T_world_object, metres), the look and — for trials — the tool pose and the target.
+Floats are written as Python's shortest round-trip form, so reading gives back the very
+float64 values; the JSON text is a function of the scenes only (no time or host in it), so its
+sha256 names them. A name ending ``.gz`` is that text gzipped (the hash is still the text's,
+whatever the compressor).
 """
 
 from __future__ import annotations
@@ -26,6 +30,7 @@ import json
 import math
 import os
 import zlib
+from collections.abc import Callable
 from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any
@@ -35,58 +40,95 @@ import numpy as np
 from semgrasp.core.errors import DataError, SemgraspError
 from semgrasp.datasets.catalogue import Part, SampledObject
 
-KIND = "sim.grasp_scenes"
 SCHEMA = 1
-# the GraspSettings fields a scene depends on (the rest — opening, timing — are the trial's)
-SCENE_SETTINGS = (
-    "preset",
-    "objects",
-    "size",
-    "fovy_deg",
-    "camera_height",
-    "camera_jitter",
-    "min_target_pixels",
-    "targets",
-    "rehearsals",
-)
 
 
 def _number(value: Any, low: float = 0.0) -> bool:
     return isinstance(value, (int, float)) and not isinstance(value, bool) and value >= low
 
 
-# what each of `SCENE_SETTINGS` may hold in a file (the trial settings' types and ranges)
-_SETTING_CHECKS = {
-    "preset": lambda v: v in ("dense", "stacked", "discrete", "demo"),
-    "objects": lambda v: isinstance(v, int) and v >= 1,
-    "size": lambda v: (
-        isinstance(v, list)
-        and len(v) == 2
-        and all(isinstance(x, int) and 8 <= x <= 4096 for x in v)
-    ),
-    "fovy_deg": lambda v: _number(v, 1.0) and v < 180,
-    "camera_height": lambda v: _number(v) and v > 0,
-    "camera_jitter": _number,
-    "min_target_pixels": lambda v: isinstance(v, int) and v >= 0,
-    "targets": lambda v: v in ("executable", "seen"),
-    "rehearsals": lambda v: isinstance(v, int) and v >= 0,
-}
+def _size(value: Any) -> bool:
+    return (
+        isinstance(value, list)
+        and len(value) == 2
+        and all(isinstance(x, int) and 8 <= x <= 4096 for x in value)
+    )
+
+
+def _range(check: Callable[[Any], bool]) -> Callable[[Any], bool]:
+    return lambda v: isinstance(v, list) and len(v) == 2 and all(map(check, v)) and v[0] <= v[1]
 
 
 @dataclass(frozen=True)
-class GraspScene:
-    """Trial `index`'s start state: `objects` at `poses` (T_world_object, (N, 4, 4)), the
-    tool at `home` (T_world_tool), `look` the PCG64 state the renderer draws its look from,
-    `target_object` (index into `objects`, or None: no target qualified) and
-    `rejected_targets`, the draws the protocol rejected."""
+class SceneKind:
+    """A kind of scene file: its `tag` (the file's ``kind``), what its scenes are (`what`),
+    the settings they depend on with the check of each value (the rest of a run's settings —
+    opening, timing, the centring rule — are the run's own), and whether its scenes are a
+    trial's (a tool start pose, a target) or a benchmark's images (neither)."""
+
+    tag: str
+    what: str
+    settings: dict[str, Callable[[Any], bool]]
+    trial: bool = True
+
+
+KINDS = {
+    "grasp": SceneKind(
+        "sim.grasp_scenes",
+        "grasp-trial scenes",
+        {
+            "preset": lambda v: v in ("dense", "stacked", "discrete", "demo"),
+            "objects": lambda v: isinstance(v, int) and v >= 1,
+            "size": _size,
+            "fovy_deg": lambda v: _number(v, 1.0) and v < 180,
+            "camera_height": lambda v: _number(v) and v > 0,
+            "camera_jitter": _number,
+            "min_target_pixels": lambda v: isinstance(v, int) and v >= 0,
+            "targets": lambda v: v in ("executable", "seen"),
+            "rehearsals": lambda v: isinstance(v, int) and v >= 0,
+        },
+    ),
+    "viewpoint": SceneKind(
+        "sim.viewpoint_scenes",
+        "viewpoint-trial scenes",
+        {
+            "objects": _range(lambda v: isinstance(v, int) and v >= 1),
+            "spawn_radius": lambda v: _number(v) and v > 0,
+            "size": _size,
+            "fovy_deg": lambda v: _number(v, 1.0) and v < 180,
+            "camera_height": lambda v: _number(v) and v > 0,
+            "start_offset": _range(_number),
+            "tolerance_px": lambda v: v is None or _number(v),
+        },
+    ),
+    "images": SceneKind(
+        "sim.image_scenes",
+        "a benchmark's settled scenes",
+        {
+            "benchmark": lambda v: isinstance(v, str) and bool(v),
+            "version": lambda v: isinstance(v, int) and v >= 1,
+        },
+        trial=False,
+    ),
+}
+SCENE_SETTINGS = tuple(KINDS["grasp"].settings)  # the grasp trials' (`GraspSettings` fields)
+
+
+@dataclass(frozen=True)
+class TrialScene:
+    """Scene `index`'s start state: `objects` at `poses` (T_world_object, (N, 4, 4)), `look`
+    the PCG64 state the renderer draws its look from; for a trial, the tool at `home`
+    (T_world_tool), `target_object` (index into `objects`, or None: no target qualified) and
+    `rejected_targets`, the draws the protocol rejected (a benchmark's image scene: `home`
+    None)."""
 
     index: int
     objects: tuple[SampledObject, ...]
     poses: np.ndarray
-    home: np.ndarray
+    home: np.ndarray | None
     look: dict[str, Any]
-    target_object: int | None
-    rejected_targets: int
+    target_object: int | None = None
+    rejected_targets: int = 0
 
     def look_rng(self) -> np.random.Generator:
         """A generator in the state `look` holds (the same draws on every machine)."""
@@ -119,22 +161,26 @@ def _tuples(value: Any) -> Any:
     return tuple(_tuples(v) for v in value) if isinstance(value, list) else value
 
 
-def scene_json(scene: GraspScene) -> dict[str, Any]:
+def scene_json(scene: TrialScene) -> dict[str, Any]:
     """`scene` as JSON-ready fields."""
-    return {
+    out = {
         "index": scene.index,
         "objects": [_object_json(obj) for obj in scene.objects],
         "poses": [pose[:3].tolist() for pose in scene.poses],
-        "home": scene.home[:3].tolist(),
         "look": {
             "bit_generator": scene.look["bit_generator"],
             "state": {k: int(v) for k, v in scene.look["state"].items()},
             "has_uint32": int(scene.look["has_uint32"]),
             "uinteger": int(scene.look["uinteger"]),
         },
-        "target_object": scene.target_object,
-        "rejected_targets": scene.rejected_targets,
     }
+    if scene.home is not None:
+        out.update(
+            home=scene.home[:3].tolist(),
+            target_object=scene.target_object,
+            rejected_targets=scene.rejected_targets,
+        )
+    return out
 
 
 def _pose(rows: Any) -> np.ndarray:
@@ -143,9 +189,10 @@ def _pose(rows: Any) -> np.ndarray:
     return pose
 
 
-def scene_from_json(data: dict[str, Any]) -> GraspScene:
-    """The `GraspScene` of `scene_json`'s fields (KeyError / TypeError / ValueError when a
-    field is missing or malformed)."""
+def scene_from_json(data: dict[str, Any], trial: bool = True) -> TrialScene:
+    """The `TrialScene` of `scene_json`'s fields, a trial's (with `trial`: a tool pose and a
+    target) or a benchmark image's (KeyError / TypeError / ValueError when a field is missing
+    or malformed)."""
     objects = []
     for item in data["objects"]:
         item = dict(item)
@@ -157,44 +204,47 @@ def scene_from_json(data: dict[str, Any]) -> GraspScene:
     )
     if len(poses) != len(objects):
         raise ValueError(f"{len(poses)} poses for {len(objects)} objects")
-    target = data["target_object"]
+    target = data["target_object"] if trial else None
     if target is not None and not 0 <= int(target) < len(objects):
         raise ValueError(f"target_object {target} is not one of the {len(objects)} objects")
     look = data["look"]
     if look.get("bit_generator") != "PCG64":
         raise ValueError("look: not a PCG64 state")
     np.random.PCG64().state = look  # raises on a malformed state
-    return GraspScene(
+    return TrialScene(
         index=int(data["index"]),
         objects=tuple(objects),
         poses=poses,
-        home=_pose(data["home"]),
+        home=_pose(data["home"]) if trial else None,
         look=look,
         target_object=None if target is None else int(target),
-        rejected_targets=int(data["rejected_targets"]),
+        rejected_targets=int(data["rejected_targets"]) if trial else 0,
     )
 
 
 @dataclass(frozen=True)
 class SceneSet:
-    """A stored set of trial scenes: the `settings` they were drawn with (`SCENE_SETTINGS`
-    of a `GraspSettings`), the run's `seed`, the `hand_eye` estimate (T_tool_camera) and the
-    `scenes` by trial index."""
+    """A stored set of scenes of `kind` (a name of `KINDS`): the `settings` they were drawn
+    with (that kind's settings: a `GraspSettings`' `SCENE_SETTINGS`, a `ViewpointSettings`'
+    …), the run's `seed`, the `hand_eye` estimate (T_tool_camera; the identity for image
+    scenes) and the `scenes` by index."""
 
     settings: dict[str, Any]
     seed: int
     hand_eye: np.ndarray
-    scenes: dict[int, GraspScene]
+    scenes: dict[int, TrialScene]
     sha256: str | None = None  # the file's, when read from one
+    kind: str = "grasp"
 
     def trial_settings(self, settings: Any) -> Any:
-        """`settings` (a `GraspSettings`) with this set's scene settings in place of its own."""
+        """`settings` (a trials' settings dataclass of this set's kind) with this set's scene
+        settings in place of its own."""
         from dataclasses import replace
 
         fields = {k: tuple(v) if isinstance(v, list) else v for k, v in self.settings.items()}
         return replace(settings, **fields)
 
-    def shard(self, trials: int, shard: tuple[int, int]) -> dict[int, GraspScene]:
+    def shard(self, trials: int, shard: tuple[int, int]) -> dict[int, TrialScene]:
         """The scenes of `shard` (i, n) of this set's first `trials` (every n-th from the i-th)."""
         available = sorted(self.scenes)
         if trials > len(available):
@@ -219,7 +269,7 @@ class SceneSet:
 
     def to_json(self) -> dict[str, Any]:
         return {
-            "kind": KIND,
+            "kind": KINDS[self.kind].tag,
             "schema": SCHEMA,
             "settings": self.settings,
             "seed": self.seed,
@@ -263,10 +313,13 @@ def _scene_text(path: Path) -> bytes:
     return data
 
 
-def read_scene_set(path: str | os.PathLike[str], sha256: str | None = None) -> SceneSet:
-    """The `SceneSet` in `path`; with `sha256`, the file must have that hash. DataError
-    naming the file and the field otherwise."""
+def read_scene_set(
+    path: str | os.PathLike[str], sha256: str | None = None, kind: str = "grasp"
+) -> SceneSet:
+    """The `SceneSet` of `kind` (a name of `KINDS`) in `path`; with `sha256`, the file must
+    have that hash. DataError naming the file and the field otherwise."""
     path = Path(path)
+    expected = KINDS[kind]
     text = _scene_text(path)
     digest = hashlib.sha256(text).hexdigest()
     if sha256 is not None and digest != sha256:
@@ -275,9 +328,11 @@ def read_scene_set(path: str | os.PathLike[str], sha256: str | None = None) -> S
         document = json.loads(text.decode("utf-8"))
     except (UnicodeDecodeError, RecursionError, ValueError) as error:
         raise DataError(path, None, f"not readable JSON ({type(error).__name__})") from None
-    if not isinstance(document, dict) or document.get("kind") != KIND:
-        kind = document.get("kind") if isinstance(document, dict) else None
-        raise DataError(path, "kind", f"{kind!r}: not a file of grasp-trial scenes")
+    found = document.get("kind") if isinstance(document, dict) else None
+    if found != expected.tag:
+        other = [k.what for k in KINDS.values() if k.tag == found]
+        what = f" (a file of {other[0]})" if other else ""
+        raise DataError(path, "kind", f"{found!r}: not a file of {expected.what}{what}")
     if document.get("schema") != SCHEMA:
         raise DataError(path, "schema", f"{document.get('schema')!r}: this semgrasp reads {SCHEMA}")
     try:
@@ -286,25 +341,24 @@ def read_scene_set(path: str | os.PathLike[str], sha256: str | None = None) -> S
         seed = int(document["seed"])
     except (KeyError, TypeError, ValueError) as error:
         raise DataError(path, None, f"malformed header ({error})") from None
-    missing = [name for name in SCENE_SETTINGS if name not in settings]
+    missing = [name for name in expected.settings if name not in settings]
     if missing:
         raise DataError(path, "settings", f"missing {', '.join(missing)}")
     for name, value in settings.items():
-        if name not in SCENE_SETTINGS:
-            raise DataError(path, f"settings.{name}", "not a setting of a trial's scene")
-        if not _SETTING_CHECKS[name](value):
+        if name not in expected.settings:
+            raise DataError(path, f"settings.{name}", f"not a setting of {expected.what}")
+        if not expected.settings[name](value):
             raise DataError(path, f"settings.{name}", f"{value!r} is not a valid value")
     scenes = {}
     for position, item in enumerate(document.get("scenes") or []):
         try:
-            scene = scene_from_json(item)
+            scene = scene_from_json(item, expected.trial)
         except (KeyError, TypeError, ValueError, AttributeError) as error:
             raise DataError(path, f"scenes[{position}]", f"malformed ({error})") from None
-        if not np.all(np.isfinite(scene.poses)) or not all(
-            math.isfinite(v) for v in scene.home.ravel()
-        ):
+        home = () if scene.home is None else scene.home.ravel()
+        if not np.all(np.isfinite(scene.poses)) or not all(math.isfinite(v) for v in home):
             raise DataError(path, f"scenes[{position}]", "a pose is not finite")
         scenes[scene.index] = scene
     if not scenes:
-        raise DataError(path, "scenes", "empty: no trial to run")
-    return SceneSet(settings, seed, hand_eye, scenes, digest)
+        raise DataError(path, "scenes", "empty: no scene to run")
+    return SceneSet(settings, seed, hand_eye, scenes, digest, kind)

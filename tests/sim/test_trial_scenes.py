@@ -1,4 +1,4 @@
-"""Grasp-trial scenes as data: the file round-trips every value, and bad files are refused."""
+"""Scenes as data: the file round-trips every value of each kind, and bad files are refused."""
 
 import json
 
@@ -8,9 +8,9 @@ import pytest
 from semgrasp.core.errors import DataError
 from semgrasp.datasets.catalogue import load_catalogue
 from semgrasp.sim.clutter_scene import scene_objects
-from semgrasp.sim.grasp_scenes import (
-    GraspScene,
+from semgrasp.sim.trial_scenes import (
     SceneSet,
+    TrialScene,
     read_scene_set,
     scene_from_json,
     scene_json,
@@ -38,7 +38,7 @@ def _scene(index=0, target=1):
     home = np.eye(4)
     home[:3, 3] = [0.1 / 3, -2 / 7, 0.45]
     look = rng.bit_generator.state
-    return GraspScene(index, objects, poses, home, look, target, 2)
+    return TrialScene(index, objects, poses, home, look, target, 2)
 
 
 def test_a_scene_round_trips_to_the_last_bit_and_its_look_replays():
@@ -78,9 +78,9 @@ def _edited(tmp_path, edit):
         (lambda d: d.update(kind="sim.grasp"), "kind", "not a file of grasp-trial scenes"),
         (lambda d: d.update(schema=9), "schema", "this semgrasp reads 1"),
         (lambda d: d["settings"].pop("preset"), "settings", "missing preset"),
-        (lambda d: d.update(scenes=[]), "scenes", "empty: no trial to run"),
+        (lambda d: d.update(scenes=[]), "scenes", "empty: no scene to run"),
         (lambda d: d["settings"].update(size="big"), "settings.size", "not a valid value"),
-        (lambda d: d["settings"].update(opening="full"), "settings.opening", "not a setting"),
+        (lambda d: d["settings"].update(opening="full"), "settings.opening", "not a setting of"),
         (lambda d: d["scenes"][0]["look"].update(state={}), "scenes[0]", "malformed"),
         (lambda d: d["scenes"][0].update(target_object=7), "scenes[0]", "not one of the 3"),
         (lambda d: d["scenes"][0]["poses"].pop(), "scenes[0]", "2 poses for 3 objects"),
@@ -117,3 +117,36 @@ def test_scenes_of_another_catalogue_are_refused_before_any_trial():
     scenes = SceneSet(SETTINGS, 0, np.eye(4), {0: other})
     with pytest.raises(SemgraspError, match="not in the catalogue shipped"):
         run_grasp_trials("oracle", scene_set=scenes, trials=1)
+
+
+def test_viewpoint_and_image_scene_files_round_trip_and_are_told_apart(tmp_path):
+    viewpoint = {
+        "objects": [4, 7],
+        "spawn_radius": 0.05,
+        "size": [160, 120],
+        "fovy_deg": 50.0,
+        "camera_height": 0.55,
+        "start_offset": [0.1, 0.22],
+        "tolerance_px": None,
+    }
+    trial = _scene(0, None)
+    path = tmp_path / "viewpoint.json.gz"
+    digest = write_scene_set(path, SceneSet(viewpoint, 1, np.eye(4), {0: trial}, kind="viewpoint"))
+    read = read_scene_set(path, digest, kind="viewpoint")
+    assert read.kind == "viewpoint" and read.settings == viewpoint and read.seed == 1
+    assert np.array_equal(read.scenes[0].home, trial.home)
+    with pytest.raises(DataError, match="not a file of grasp-trial scenes \\(a file of viewpoint"):
+        read_scene_set(path)
+    scene = _scene(1)
+    image = TrialScene(1, scene.objects, scene.poses, None, scene.look)
+    assert set(scene_json(image)) == {"index", "objects", "poses", "look"}
+    path = tmp_path / "images.json"
+    settings = {"benchmark": "clutter-v2", "version": 2}
+    write_scene_set(path, SceneSet(settings, 5, np.eye(4), {1: image}, kind="images"))
+    back = read_scene_set(path, kind="images").scenes[1]
+    assert back.home is None and back.target_object is None and back.objects == scene.objects
+    assert np.array_equal(back.poses, scene.poses)
+    settings["version"] = 0
+    write_scene_set(path, SceneSet(settings, 5, np.eye(4), {1: image}, kind="images"))
+    with pytest.raises(DataError, match="0 is not a valid value"):
+        read_scene_set(path, kind="images")
