@@ -14,6 +14,8 @@ One trial (`grasp_trial`), after the main paper's section IV-E and Fig. 15:
    in rehearsal (`Rehearsal`: the label turned into a plan and executed, as in steps 4–6,
    in a fresh copy of the scene); otherwise the next seen object is drawn, and the record
    counts the draws rejected (``rejected_targets``). ``"seen"``: any seen object (v1).
+   The draw's rehearsals go with the scene (`TrialScene.rehearsed`): the trial takes them as
+   rehearsed (the oracle's grasp is usually the draw's first success) unless it is nudged.
 3. The method `(rgb, depth, target_class, observation) → result` (registered by name in
    `semgrasp.sim.grasp_methods`) returns a pixel grasp ``(cx, cy, theta, opening, jaw)`` or None.
 4. Pixel to 3-D (`plan_grasp`): the depth at the grasp centre (median of the valid depths in
@@ -216,25 +218,36 @@ class Rehearsal:
     at `home`), by the trial's own `plan_grasp` and `execute_plan`: the outcome the trial
     would have with that grasp (PhysX repeats a fresh scene exactly on one machine).
     ``rehearsal(grasp, target_class)`` returns the outcome; outcomes are remembered, so one
-    rehearsal never executes a grasp twice; `executed` counts those run. (The target draw
-    and the trial have one each: a trial starts from its scene as stored, so its method's
-    rehearsals may repeat some of the draw's.)"""
+    rehearsal never executes a grasp twice; `executed` counts those run here. `known`
+    (`outcomes()` of an earlier rehearsal of the same state — the target draw's, stored with
+    the scene) are taken as rehearsed: the trial does not execute them again."""
 
-    def __init__(self, robot, poses: np.ndarray, home: np.ndarray, observation, settings):
+    def __init__(
+        self, robot, poses: np.ndarray, home: np.ndarray, observation, settings, known=()
+    ) -> None:
         self.robot, self.poses, self.home = robot, poses, home
         self.observation, self.settings = observation, settings
         self.outcomes: dict[tuple[bytes, str], str] = {}
+        self.grasps: dict[tuple[bytes, str], tuple[float, ...]] = {}
+        for grasp, target_class, outcome in known:
+            key = self._key(grasp, target_class)
+            self.outcomes[key], self.grasps[key] = outcome, tuple(grasp)
+        self.executed = 0
 
-    @property
-    def executed(self) -> int:
-        return len(self.outcomes)
+    @staticmethod
+    def _key(grasp, target_class: str) -> tuple[bytes, str]:
+        return np.asarray(grasp, np.float64).tobytes(), target_class
 
     def outcome(self, grasp: np.ndarray, target_class: str) -> str | None:
         """The outcome of `grasp` if it was rehearsed, else None."""
-        return self.outcomes.get((np.asarray(grasp, np.float64).tobytes(), target_class))
+        return self.outcomes.get(self._key(grasp, target_class))
+
+    def known(self) -> tuple[tuple[tuple[float, ...], str, str], ...]:
+        """Every rehearsed (grasp (5 floats, pixels and radians), target class, outcome)."""
+        return tuple((self.grasps[k], k[1], self.outcomes[k]) for k in self.outcomes)
 
     def __call__(self, grasp: np.ndarray, target_class: str) -> str:
-        key = (np.asarray(grasp, np.float64).tobytes(), target_class)
+        key = self._key(grasp, target_class)
         if key not in self.outcomes:
             plan = plan_grasp(grasp, self.observation, self.settings, self.robot.spec)
             if plan is None:
@@ -245,6 +258,8 @@ class Rehearsal:
                 self.outcomes[key] = execute_plan(copy, plan, target_class, self.settings)[
                     "outcome"
                 ]
+                self.executed += 1
+            self.grasps[key] = tuple(float(v) for v in np.asarray(grasp, np.float64))
         return self.outcomes[key]
 
 
@@ -316,7 +331,8 @@ def draw_grasp_scene(
     rehearsal = Rehearsal(robot, poses, home, observation, settings)
     seen = seen_objects(observation, settings.min_target_pixels)
     target_object, rejected = draw_target(seen, objects, settings, rng, rehearsal)
-    return TrialScene(index, tuple(objects), poses, home, look, target_object, rejected)
+    known = rehearsal.known()
+    return TrialScene(index, tuple(objects), poses, home, look, target_object, rejected, known)
 
 
 def grasp_trial(
@@ -353,7 +369,9 @@ def grasp_trial(
     if target_object is None:
         result.update(outcome="no_target", success=False, trial_s=time.perf_counter() - start)
         return result
-    rehearsal = Rehearsal(robot, poses, home, observation, settings)
+    # the draw's rehearsals hold for the stored state, not for a nudged one
+    known = scene.rehearsed if settings.perturbation == 0 else ()
+    rehearsal = Rehearsal(robot, poses, home, observation, settings, known)
     target = objects[target_object].class_name
     detect_start = time.perf_counter()
     truth = observation_truth(

@@ -119,8 +119,10 @@ class TrialScene:
     """Scene `index`'s start state: `objects` at `poses` (T_world_object, (N, 4, 4)), `look`
     the PCG64 state the renderer draws its look from; for a trial, the tool at `home`
     (T_world_tool), `target_object` (index into `objects`, or None: no target qualified) and
-    `rejected_targets`, the draws the protocol rejected (a benchmark's image scene: `home`
-    None)."""
+    `rejected_targets`, the draws the protocol rejected, and `rehearsed`: the grasps the
+    target draw rehearsed, as (grasp (x, y, angle, width, height: pixels, radians), target
+    class, outcome) — what a trial from this state would make of each (a benchmark's image
+    scene: `home` None, none of these)."""
 
     index: int
     objects: tuple[SampledObject, ...]
@@ -129,6 +131,7 @@ class TrialScene:
     look: dict[str, Any]
     target_object: int | None = None
     rejected_targets: int = 0
+    rehearsed: tuple[tuple[tuple[float, ...], str, str], ...] = ()
 
     def look_rng(self) -> np.random.Generator:
         """A generator in the state `look` holds (the same draws on every machine)."""
@@ -180,6 +183,10 @@ def scene_json(scene: TrialScene) -> dict[str, Any]:
             target_object=scene.target_object,
             rejected_targets=scene.rejected_targets,
         )
+    if scene.rehearsed:
+        out["rehearsed"] = [
+            [list(grasp), name, outcome] for grasp, name, outcome in scene.rehearsed
+        ]
     return out
 
 
@@ -187,6 +194,16 @@ def _pose(rows: Any) -> np.ndarray:
     pose = np.eye(4)
     pose[:3] = np.array(rows, dtype=np.float64).reshape(3, 4)
     return pose
+
+
+def _rehearsal(item: Any) -> tuple[tuple[float, ...], str, str]:
+    grasp, name, outcome = item
+    values = tuple(float(v) for v in grasp)
+    if len(values) != 5 or not all(math.isfinite(v) for v in values):
+        raise ValueError("a rehearsed grasp is not 5 finite numbers")
+    if not isinstance(name, str) or not isinstance(outcome, str):
+        raise ValueError("a rehearsal's class and outcome must be names")
+    return values, name, outcome
 
 
 def scene_from_json(data: dict[str, Any], trial: bool = True) -> TrialScene:
@@ -219,6 +236,7 @@ def scene_from_json(data: dict[str, Any], trial: bool = True) -> TrialScene:
         look=look,
         target_object=None if target is None else int(target),
         rejected_targets=int(data["rejected_targets"]) if trial else 0,
+        rehearsed=tuple(_rehearsal(item) for item in data.get("rehearsed", ())) if trial else (),
     )
 
 

@@ -37,9 +37,9 @@ splits:
   test_ow: {scenes: [1520, 1680], views: [o2], kind: object}
 scenes: {file: clutter-v2/scenes.json.gz, sha256: 17e92adf6a18d549ea96e33600d57160099bd535ba28e5aedc976883282bb7c8}
 trials:
-  dense-s0: {file: clutter-v2/dense-s0.json.gz, sha256: 8c099f6bd25e785f11453d160609d30a3180984a3291dab4f5694d11306a849e}
-  dense-s1: {file: clutter-v2/dense-s1.json.gz, sha256: f7248ef517ea621a7f749df5c95e7bd71a7e491b8db137f8a48c6d0011fed481}
-  stacked-s0: {file: clutter-v2/stacked-s0.json.gz, sha256: 1f05e7eca0033447ff38c494667336627738ab4a55719c34200a81b0862a9286}
-  stacked-s1: {file: clutter-v2/stacked-s1.json.gz, sha256: 9aed6a792701d891c58e6875f5aa3b56038ab31afb938288d6e75a1ce2581dc9}
+  dense-s0: {file: clutter-v2/dense-s0.json.gz, sha256: 08801378b389c7efee8b4aaab7ee0a4c6dcfcf45bee5d33da65b19df681958ab}
+  dense-s1: {file: clutter-v2/dense-s1.json.gz, sha256: b7ac8d17edf5a25a8265cd3ec69b874a77e76373980ba43514f46e51383b73fb}
+  stacked-s0: {file: clutter-v2/stacked-s0.json.gz, sha256: 2f6db84c51eba5ddfe6a1dadf7fbdabec4806611f56427b3a13be563fc4f74ae}
+  stacked-s1: {file: clutter-v2/stacked-s1.json.gz, sha256: 2fb4b0c5ac94ce7353b500069b9387fb1507f3105babbdde9b3697d44e583e76}
   viewpoint-s0: {file: clutter-v2/viewpoint-s0.json.gz, sha256: e8b989d94768687b46a81630d2396debd0a8d38b52a56a0944480e6c9de7a2dd}
   viewpoint-s1: {file: clutter-v2/viewpoint-s1.json.gz, sha256: 817ae7168e2ce428219951ec7798d2923c5d5c5045d8d2368681ca505b8041c0}

@@ -125,6 +125,10 @@ def test_a_rehearsal_predicts_the_trial_and_leaves_the_scene_alone(robot):
     assert rehearsal(narrow, "small_box") == "collision"
     assert rehearsal.outcome(narrow, "small_box") == "collision"
     assert rehearsal.outcome(narrow + 1, "small_box") is None
+    # what one rehearsal learnt, another of the same state takes as rehearsed (stored scenes)
+    again = Rehearsal(robot, ON_TABLE, home, observation, GraspSettings(), rehearsal.known())
+    assert again(narrow, "small_box") == "collision" and again(grasp, "can") == "wrong_object"
+    assert again.executed == 0 and len(again.known()) == 3
     # the robot's own scene was not touched: the trial then gives the rehearsed outcomes
     assert np.array_equal(robot.tool_pose, home) and robot.steps == 0
     for pixel_grasp, expected in ((grasp, "success"), (narrow, "collision")):
@@ -194,10 +198,14 @@ def test_a_stored_scene_replays_its_trial_exactly(renderer, tmp_path):
     replayed = grasp_trial(1, 7, settings, OracleMethod(), robot, catalogue, scene=stored)
     assert _without_times(replayed) == _without_times(live)
     assert live["target_object"] == scene.target_object and live["outcome"] == "success"
+    # the oracle's grasp is the target draw's first success, stored: nothing rehearsed again
+    assert stored.rehearsed == scene.rehearsed and any(o == "success" for *_, o in scene.rehearsed)
+    assert live["rehearsals"] == 0 and live["rehearsed_outcome"] == "success"
     nudged = grasp_trial(
         1, 7, replace(settings, perturbation=1e-6), OracleMethod(), robot, catalogue, scene=stored
     )
     assert nudged["target_object"] == live["target_object"]  # the same trial, nudged
+    assert nudged["rehearsals"] >= 1  # the stored rehearsals are not the nudged state's
 
 
 def test_a_grasp_trial_is_deterministic_for_a_seed(renderer):

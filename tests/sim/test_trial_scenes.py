@@ -38,7 +38,8 @@ def _scene(index=0, target=1):
     home = np.eye(4)
     home[:3, 3] = [0.1 / 3, -2 / 7, 0.45]
     look = rng.bit_generator.state
-    return TrialScene(index, objects, poses, home, look, target, 2)
+    rehearsed = (((80.5, 60.25, -0.5, 20.0, 10.0), objects[0].class_name, "success"),)
+    return TrialScene(index, objects, poses, home, look, target, 2, rehearsed)
 
 
 def test_a_scene_round_trips_to_the_last_bit_and_its_look_replays():
@@ -47,6 +48,7 @@ def test_a_scene_round_trips_to_the_last_bit_and_its_look_replays():
     assert back.objects == scene.objects
     assert np.array_equal(back.poses, scene.poses) and np.array_equal(back.home, scene.home)
     assert (back.target_object, back.rejected_targets) == (1, 2)
+    assert back.rehearsed == scene.rehearsed
     assert np.array_equal(back.look_rng().uniform(size=5), scene.look_rng().uniform(size=5))
 
 
@@ -85,6 +87,7 @@ def _edited(tmp_path, edit):
         (lambda d: d["scenes"][0].update(target_object=7), "scenes[0]", "not one of the 3"),
         (lambda d: d["scenes"][0]["poses"].pop(), "scenes[0]", "2 poses for 3 objects"),
         (lambda d: d["scenes"][0]["objects"][0].pop("mass"), "scenes[0]", "malformed"),
+        (lambda d: d["scenes"][0]["rehearsed"][0][0].pop(), "scenes[0]", "not 5 finite numbers"),
         (
             lambda d: d["scenes"][0]["home"][0].__setitem__(3, float("nan")),
             "scenes[0]",
