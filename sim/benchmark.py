@@ -39,7 +39,7 @@ class BenchmarkSplit:
 
 
 @dataclass(frozen=True)
-class TrialSet:
+class SceneFile:
     """A stored set of grasp-trial scenes (`semgrasp.sim.trial_scenes`): `file` relative to
     the benchmarks folder, and its `sha256`."""
 
@@ -55,8 +55,9 @@ class Benchmark:
     """A benchmark definition. `validate_grasps`: every label is executed as a trial would
     and kept only if it succeeds (`semgrasp.sim.grasp_validation`); `trials`: its trials'
     stored scenes by name (``sim grasp --scenes NAME:SET``, ``sim viewpoint --scenes
-    NAME:SET``); `scenes`: its images' settled scenes, stored (`draw_benchmark_scenes`),
-    which `make_benchmark` renders instead of settling them again."""
+    NAME:SET``); `image_scenes`: its images' settled scenes, stored
+    (`draw_benchmark_scenes`), which `make_benchmark` renders instead of settling them again
+    (the definition's key ``scenes``)."""
 
     name: str
     version: int
@@ -64,8 +65,8 @@ class Benchmark:
     preset: Preset
     splits: dict[str, BenchmarkSplit]
     validate_grasps: bool = False
-    trials: dict[str, TrialSet] = field(default_factory=dict)
-    scenes: TrialSet | None = None
+    trials: dict[str, SceneFile] = field(default_factory=dict)
+    image_scenes: SceneFile | None = None
 
     def to_json(self) -> dict[str, Any]:
         out = {
@@ -78,8 +79,8 @@ class Benchmark:
         if self.validate_grasps or self.trials:  # v1's definition stays as it was
             out["validate_grasps"] = self.validate_grasps
             out["trials"] = {name: asdict(trial) for name, trial in self.trials.items()}
-        if self.scenes is not None:
-            out["scenes"] = asdict(self.scenes)
+        if self.image_scenes is not None:
+            out["scenes"] = asdict(self.image_scenes)
         return out
 
     def scene_indices(self, splits: Sequence[str] | None = None, limit: int | None = None):
@@ -152,7 +153,7 @@ def load_benchmark(name: str | os.PathLike[str]) -> Benchmark:
                 raise ValueError(f"split {split_name}: scenes {first}–{end}, views {chosen}")
             splits[str(split_name)] = BenchmarkSplit(first, end, chosen, kind)
         trials = {
-            str(key): TrialSet(str(value["file"]), str(value["sha256"]))
+            str(key): SceneFile(str(value["file"]), str(value["sha256"]))
             for key, value in dict(raw.get("trials") or {}).items()
         }
         stored = raw.get("scenes")
@@ -164,14 +165,15 @@ def load_benchmark(name: str | os.PathLike[str]) -> Benchmark:
             splits,
             bool(raw.get("validate_grasps", False)),
             trials,
-            None if stored is None else TrialSet(str(stored["file"]), str(stored["sha256"])),
+            None if stored is None else SceneFile(str(stored["file"]), str(stored["sha256"])),
         )
     except (KeyError, TypeError, ValueError) as error:
         raise DataError(path, None, f"not a benchmark definition ({error})") from error
 
 
 def scene_file(spec: str) -> tuple[Path, str | None]:
-    """The scene file that ``sim grasp --scenes SPEC`` names, and the sha256 it must have:
+    """The scene file that ``sim grasp --scenes SPEC`` (or ``sim viewpoint --scenes``,
+    ``bench trials --scenes``) names, and the sha256 it must have:
     ``NAME:SET`` is trial set SET of the shipped benchmark NAME (hash-checked), anything else
     a path of the user's (no hash)."""
     name, colon, chosen = spec.partition(":")
@@ -219,7 +221,7 @@ def make_benchmark(
         benchmark.name, benchmark.version, benchmark.seed, benchmark.preset, selected
     )
     scenes = benchmark.scene_indices(chosen, limit)
-    stored = None if benchmark.scenes is None else stored_scenes(benchmark, scenes)
+    stored = None if benchmark.image_scenes is None else stored_scenes(benchmark, scenes)
     summary = generate(
         out,
         benchmark.preset,
@@ -243,12 +245,17 @@ def stored_scenes(benchmark: Benchmark, indices: Sequence[int]) -> dict[int, Any
     DataError when the file is another benchmark's or lacks one of them."""
     from semgrasp.sim.trial_scenes import read_scene_set
 
-    assert benchmark.scenes is not None
-    path = benchmark.scenes.path()
-    scene_set = read_scene_set(path, benchmark.scenes.sha256, kind="images")
-    owner = (scene_set.settings["benchmark"], scene_set.settings["version"], scene_set.seed)
-    if owner != (benchmark.name, benchmark.version, benchmark.seed):
-        raise DataError(path, "settings", f"the scenes of {owner}, not of {benchmark.name}")
+    assert benchmark.image_scenes is not None
+    path = benchmark.image_scenes.path()
+    scene_set = read_scene_set(path, benchmark.image_scenes.sha256, kind="images")
+    name, version = scene_set.settings["benchmark"], scene_set.settings["version"]
+    if (name, version, scene_set.seed) != (benchmark.name, benchmark.version, benchmark.seed):
+        raise DataError(
+            path,
+            "settings",
+            f"the scenes of {name} version {version} (seed {scene_set.seed}), not of "
+            f"{benchmark.name} version {benchmark.version} (seed {benchmark.seed})",
+        )
     missing = [i for i in indices if i not in scene_set.scenes]
     if missing:
         raise DataError(path, "scenes", f"{len(missing)} scenes missing (the first: {missing[0]})")

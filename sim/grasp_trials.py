@@ -15,7 +15,8 @@ One trial (`grasp_trial`), after the main paper's section IV-E and Fig. 15:
    in a fresh copy of the scene); otherwise the next seen object is drawn, and the record
    counts the draws rejected (``rejected_targets``). ``"seen"``: any seen object (v1).
    The draw's rehearsals go with the scene (`TrialScene.rehearsed`): the trial takes them as
-   rehearsed (the oracle's grasp is usually the draw's first success) unless it is nudged.
+   rehearsed (the oracle's grasp is usually the draw's first success) unless it is nudged or
+   executes grasps otherwise (`SceneSet.execution`).
 3. The method `(rgb, depth, target_class, observation) → result` (registered by name in
    `semgrasp.sim.grasp_methods`) returns a pixel grasp ``(cx, cy, theta, opening, jaw)`` or None.
 4. Pixel to 3-D (`plan_grasp`): the depth at the grasp centre (median of the valid depths in
@@ -218,9 +219,10 @@ class Rehearsal:
     at `home`), by the trial's own `plan_grasp` and `execute_plan`: the outcome the trial
     would have with that grasp (PhysX repeats a fresh scene exactly on one machine).
     ``rehearsal(grasp, target_class)`` returns the outcome; outcomes are remembered, so one
-    rehearsal never executes a grasp twice; `executed` counts those run here. `known`
-    (`outcomes()` of an earlier rehearsal of the same state — the target draw's, stored with
-    the scene) are taken as rehearsed: the trial does not execute them again."""
+    rehearsal never executes a grasp twice; `executed` counts those run here (a grasp with no
+    plan is not). `known` (`known()` of an earlier rehearsal of the same state with the same
+    execution settings — the target draw's, stored with the scene) are taken as rehearsed:
+    the trial does not execute them again."""
 
     def __init__(
         self, robot, poses: np.ndarray, home: np.ndarray, observation, settings, known=()
@@ -381,7 +383,7 @@ def grasp_trial(
     detection_s = time.perf_counter() - detect_start
     grasp = None if prediction.grasp is None else np.asarray(prediction.grasp, float)
     result.update(
-        rehearsals=rehearsal.executed,
+        rehearsals_executed=rehearsal.executed,
         target_class=target,
         target_object=target_object,
         detection_s=detection_s,
@@ -512,7 +514,7 @@ def run_grasp_trials(
     stored scenes: its scene settings, seed and hand-eye estimate replace those given (no
     calibration is run), `trials` counts its first scenes, and `scenes_from` (the file and
     its sha256) goes in the record."""
-    from semgrasp.sim.trial_runner import run_calibration, run_trials, shard_indices, trial_record
+    from semgrasp.sim.trial_runner import run_trials, trial_record, trial_start
 
     if method not in METHODS:
         build_method(method)  # raises the error that names the known methods
@@ -520,19 +522,16 @@ def run_grasp_trials(
     method_options.update(zoo_options(METHODS[method], method_options))  # named in the record
     # fail early, before workers start, on bad options and on models of other classes
     build_method(method, method_options, scene_models(method_options, catalogue))
-    if scene_set is None:
-        hand_eye, calibration = run_calibration(
-            settings, seed, calibration_views, calibration_noise_px, calibration_method
-        )
-        stored: dict[int, TrialScene] = {}
-        indices = shard_indices(trials, shard)
-    else:
-        settings, seed = scene_set.trial_settings(settings), scene_set.seed
-        hand_eye = scene_set.hand_eye
-        calibration = {"stored": "the scene set's hand-eye estimate", **(scenes_from or {})}
-        scene_set.check_classes(catalogue)
-        stored = scene_set.shard(trials, shard)
-        indices = sorted(stored)
+    settings, seed, hand_eye, calibration, stored, indices = trial_start(
+        settings,
+        seed,
+        trials,
+        shard,
+        scene_set,
+        scenes_from,
+        catalogue,
+        (calibration_views, calibration_noise_px, calibration_method),
+    )
     state = {
         "settings": settings,
         "seed": seed,

@@ -99,6 +99,34 @@ def run_trials(
     return results
 
 
+def trial_start(
+    settings: Any,
+    seed: int,
+    trials: int,
+    shard: tuple[int, int],
+    scene_set,
+    scenes_from: dict[str, str] | None,
+    catalogue: str | None,
+    calibration: tuple[int, float, str],
+):
+    """What a run of trials starts from: (settings, seed, hand-eye estimate, the record's
+    calibration, the stored scenes of `shard` by index, the shard's trial indices).
+
+    Without `scene_set`: the given settings and seed, a hand-eye calibration (`calibration`:
+    views, noise in pixels, method) and no stored scene. With one (a
+    `semgrasp.sim.trial_scenes.SceneSet`): its scene settings, seed and hand-eye estimate
+    (`scenes_from`, the file and its hash, in the record), its scenes of the shard's first
+    `trials`, their classes checked against `catalogue`'s."""
+    if scene_set is None:
+        hand_eye, record = run_calibration(settings, seed, *calibration)
+        return settings, seed, hand_eye, record, {}, shard_indices(trials, shard)
+    settings = scene_set.trial_settings(settings)
+    record = {"stored": "the scene set's hand-eye estimate", **(scenes_from or {})}
+    scene_set.check_classes(catalogue)
+    stored = scene_set.shard(trials, shard, settings)
+    return settings, scene_set.seed, scene_set.hand_eye, record, stored, sorted(stored)
+
+
 def _scene_worker(index: int) -> dict[str, Any]:
     """One trial's scene drawn in a worker process (the run's `draw`), as JSON."""
     from semgrasp.core.parallel import worker_state
@@ -154,9 +182,11 @@ def draw_scene_set(
         progress=progress,
         backend=backend,
     )
-    kept = {k: v for k, v in settings_json(settings).items() if k in KINDS[kind].settings}
+    as_json = settings_json(settings)
+    kept = {k: v for k, v in as_json.items() if k in KINDS[kind].settings}
+    execution = {k: v for k, v in as_json.items() if k in KINDS[kind].execution} or None
     scenes = {item["index"]: scene_from_json(item) for item in drawn}
-    return SceneSet(kept, seed, hand_eye, scenes, kind=kind)
+    return SceneSet(kept, seed, hand_eye, scenes, kind=kind, execution=execution)
 
 
 def draw_caption(canvas: np.ndarray, text: str, colour: tuple[int, int, int]) -> None:

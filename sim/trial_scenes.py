@@ -31,7 +31,7 @@ import math
 import os
 import zlib
 from collections.abc import Callable
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
@@ -63,13 +63,16 @@ def _range(check: Callable[[Any], bool]) -> Callable[[Any], bool]:
 class SceneKind:
     """A kind of scene file: its `tag` (the file's ``kind``), what its scenes are (`what`),
     the settings they depend on with the check of each value (the rest of a run's settings —
-    opening, timing, the centring rule — are the run's own), and whether its scenes are a
-    trial's (a tool start pose, a target) or a benchmark's images (neither)."""
+    opening, timing, the centring rule — are the run's own), the `execution` settings the
+    scenes' stored rehearsals were made with (a trial whose own differ rehearses afresh), and
+    whether its scenes are a trial's (a tool start pose, a target) or a benchmark's images
+    (neither)."""
 
     tag: str
     what: str
     settings: dict[str, Callable[[Any], bool]]
     trial: bool = True
+    execution: dict[str, Callable[[Any], bool]] = field(default_factory=dict)
 
 
 KINDS = {
@@ -86,6 +89,25 @@ KINDS = {
             "min_target_pixels": lambda v: isinstance(v, int) and v >= 0,
             "targets": lambda v: v in ("executable", "seen"),
             "rehearsals": lambda v: isinstance(v, int) and v >= 0,
+        },
+        execution={
+            "opening": lambda v: v in ("predicted", "margin", "full"),
+            **{
+                name: _number
+                for name in (
+                    "opening_margin",
+                    "grasp_depth",
+                    "approach_height",
+                    "approach_time",
+                    "close_time",
+                    "lift",
+                    "lift_time",
+                    "hold_time",
+                    "lift_threshold",
+                    "table_margin",
+                    "collision_tolerance",
+                )
+            },
         },
     ),
     "viewpoint": SceneKind(
@@ -111,7 +133,6 @@ KINDS = {
         trial=False,
     ),
 }
-SCENE_SETTINGS = tuple(KINDS["grasp"].settings)  # the grasp trials' (`GraspSettings` fields)
 
 
 @dataclass(frozen=True)
@@ -142,13 +163,13 @@ class TrialScene:
 
 def _object_json(obj: SampledObject) -> dict[str, Any]:
     out: dict[str, Any] = {}
-    for field in fields(obj):
-        value = getattr(obj, field.name)
-        if field.name == "parts":
+    for item in fields(obj):
+        value = getattr(obj, item.name)
+        if item.name == "parts":
             value = [
                 {f.name: _plain(getattr(part, f.name)) for f in fields(part)} for part in value
             ]
-        out[field.name] = _plain(value)
+        out[item.name] = _plain(value)
     return out
 
 
@@ -197,13 +218,22 @@ def _pose(rows: Any) -> np.ndarray:
 
 
 def _rehearsal(item: Any) -> tuple[tuple[float, ...], str, str]:
+    from semgrasp.sim.grasp_trials import FAILURES
+
     grasp, name, outcome = item
     values = tuple(float(v) for v in grasp)
     if len(values) != 5 or not all(math.isfinite(v) for v in values):
         raise ValueError("a rehearsed grasp is not 5 finite numbers")
-    if not isinstance(name, str) or not isinstance(outcome, str):
-        raise ValueError("a rehearsal's class and outcome must be names")
+    if not isinstance(name, str) or outcome not in ("success", *FAILURES):
+        raise ValueError(f"a rehearsal's outcome {outcome!r} is not a trial outcome")
     return values, name, outcome
+
+
+def _whole(value: Any, low: int = 0) -> int:
+    """`value` as an int ≥ `low` (ValueError for another type or a smaller one)."""
+    if not isinstance(value, int) or isinstance(value, bool) or value < low:
+        raise ValueError(f"{value!r} is not a whole number ≥ {low}")
+    return value
 
 
 def scene_from_json(data: dict[str, Any], trial: bool = True) -> TrialScene:
@@ -215,27 +245,31 @@ def scene_from_json(data: dict[str, Any], trial: bool = True) -> TrialScene:
         item = dict(item)
         parts = tuple(Part(**{k: _tuples(v) for k, v in part.items()}) for part in item["parts"])
         item["parts"] = parts
-        objects.append(SampledObject(**{k: _tuples(v) for k, v in item.items()}))
+        obj = SampledObject(**{k: _tuples(v) for k, v in item.items()})
+        _whole(obj.class_id, 1)
+        if not isinstance(obj.class_name, str):
+            raise ValueError(f"class_name {obj.class_name!r} is not a name")
+        objects.append(obj)
     poses = (
         np.stack([_pose(rows) for rows in data["poses"]]) if data["poses"] else np.zeros((0, 4, 4))
     )
     if len(poses) != len(objects):
         raise ValueError(f"{len(poses)} poses for {len(objects)} objects")
     target = data["target_object"] if trial else None
-    if target is not None and not 0 <= int(target) < len(objects):
+    if target is not None and not 0 <= _whole(target) < len(objects):
         raise ValueError(f"target_object {target} is not one of the {len(objects)} objects")
     look = data["look"]
     if look.get("bit_generator") != "PCG64":
         raise ValueError("look: not a PCG64 state")
     np.random.PCG64().state = look  # raises on a malformed state
     return TrialScene(
-        index=int(data["index"]),
+        index=_whole(data["index"]),
         objects=tuple(objects),
         poses=poses,
         home=_pose(data["home"]) if trial else None,
         look=look,
-        target_object=None if target is None else int(target),
-        rejected_targets=int(data["rejected_targets"]) if trial else 0,
+        target_object=target,
+        rejected_targets=_whole(data["rejected_targets"]) if trial else 0,
         rehearsed=tuple(_rehearsal(item) for item in data.get("rehearsed", ())) if trial else (),
     )
 
@@ -243,9 +277,11 @@ def scene_from_json(data: dict[str, Any], trial: bool = True) -> TrialScene:
 @dataclass(frozen=True)
 class SceneSet:
     """A stored set of scenes of `kind` (a name of `KINDS`): the `settings` they were drawn
-    with (that kind's settings: a `GraspSettings`' `SCENE_SETTINGS`, a `ViewpointSettings`'
-    …), the run's `seed`, the `hand_eye` estimate (T_tool_camera; the identity for image
-    scenes) and the `scenes` by index."""
+    with (that kind's `SceneKind.settings`, fields of a `GraspSettings` or a
+    `ViewpointSettings`, or the benchmark's name and version), the run's `seed`, the
+    `hand_eye` estimate (T_tool_camera; the identity for image scenes), the `scenes` by index
+    and `execution`, the kind's `SceneKind.execution` settings the scenes' stored rehearsals
+    were made with (None: the scenes hold no rehearsal a trial may take)."""
 
     settings: dict[str, Any]
     seed: int
@@ -253,6 +289,7 @@ class SceneSet:
     scenes: dict[int, TrialScene]
     sha256: str | None = None  # the file's, when read from one
     kind: str = "grasp"
+    execution: dict[str, Any] | None = None
 
     def trial_settings(self, settings: Any) -> Any:
         """`settings` (a trials' settings dataclass of this set's kind) with this set's scene
@@ -262,12 +299,22 @@ class SceneSet:
         fields = {k: tuple(v) if isinstance(v, list) else v for k, v in self.settings.items()}
         return replace(settings, **fields)
 
-    def shard(self, trials: int, shard: tuple[int, int]) -> dict[int, TrialScene]:
-        """The scenes of `shard` (i, n) of this set's first `trials` (every n-th from the i-th)."""
+    def shard(
+        self, trials: int, shard: tuple[int, int], settings: Any = None
+    ) -> dict[int, TrialScene]:
+        """The scenes of `shard` (i, n) of this set's first `trials` (every n-th from the
+        i-th); without their stored rehearsals unless `settings` (the trials') execute grasps
+        as they were made (`execution`)."""
+        from dataclasses import replace
+
         available = sorted(self.scenes)
         if trials > len(available):
             raise SemgraspError(f"--trials {trials}: the scene set holds {len(available)} trials")
-        return {i: self.scenes[i] for i in available[:trials][shard[0] :: shard[1]]}
+        chosen = {i: self.scenes[i] for i in available[:trials][shard[0] :: shard[1]]}
+        same = self.execution is not None and all(
+            getattr(settings, name, None) == value for name, value in self.execution.items()
+        )
+        return chosen if same else {i: replace(s, rehearsed=()) for i, s in chosen.items()}
 
     def check_classes(self, catalogue: str | None = None) -> None:
         """Refuse scenes whose objects are not of the classes (name at id) of `catalogue`
@@ -286,7 +333,7 @@ class SceneSet:
                     )
 
     def to_json(self) -> dict[str, Any]:
-        return {
+        out = {
             "kind": KINDS[self.kind].tag,
             "schema": SCHEMA,
             "settings": self.settings,
@@ -294,6 +341,9 @@ class SceneSet:
             "hand_eye": self.hand_eye.tolist(),
             "scenes": [scene_json(self.scenes[i]) for i in sorted(self.scenes)],
         }
+        if self.execution is not None:
+            out["execution"] = self.execution
+        return out
 
 
 def write_scene_set(path: str | os.PathLike[str], scene_set: SceneSet) -> str:
@@ -356,9 +406,20 @@ def read_scene_set(
     try:
         settings = dict(document["settings"])
         hand_eye = _pose(np.asarray(document["hand_eye"], np.float64)[:3])
-        seed = int(document["seed"])
-    except (KeyError, TypeError, ValueError) as error:
+        seed = _whole(document["seed"])
+        execution = document.get("execution")
+        execution = None if execution is None else dict(execution)
+    except (KeyError, TypeError, ValueError, IndexError) as error:
         raise DataError(path, None, f"malformed header ({error})") from None
+    if not np.all(np.isfinite(hand_eye)):
+        raise DataError(path, "hand_eye", "not a finite pose")
+    if execution is not None:
+        checks = expected.execution
+        if sorted(execution) != sorted(checks):
+            raise DataError(path, "execution", f"must name {', '.join(checks) or 'nothing'}")
+        for name, value in execution.items():
+            if not checks[name](value):
+                raise DataError(path, f"execution.{name}", f"{value!r} is not a valid value")
     missing = [name for name in expected.settings if name not in settings]
     if missing:
         raise DataError(path, "settings", f"missing {', '.join(missing)}")
@@ -367,8 +428,11 @@ def read_scene_set(
             raise DataError(path, f"settings.{name}", f"not a setting of {expected.what}")
         if not expected.settings[name](value):
             raise DataError(path, f"settings.{name}", f"{value!r} is not a valid value")
+    items = document.get("scenes") or []
+    if not isinstance(items, list):
+        raise DataError(path, "scenes", "not a list of scenes")
     scenes = {}
-    for position, item in enumerate(document.get("scenes") or []):
+    for position, item in enumerate(items):
         try:
             scene = scene_from_json(item, expected.trial)
         except (KeyError, TypeError, ValueError, AttributeError) as error:
@@ -376,7 +440,9 @@ def read_scene_set(
         home = () if scene.home is None else scene.home.ravel()
         if not np.all(np.isfinite(scene.poses)) or not all(math.isfinite(v) for v in home):
             raise DataError(path, f"scenes[{position}]", "a pose is not finite")
+        if scene.index in scenes:
+            raise DataError(path, f"scenes[{position}]", f"index {scene.index} is there twice")
         scenes[scene.index] = scene
     if not scenes:
         raise DataError(path, "scenes", "empty: no scene to run")
-    return SceneSet(settings, seed, hand_eye, scenes, digest, kind)
+    return SceneSet(settings, seed, hand_eye, scenes, digest, kind, execution)

@@ -371,23 +371,20 @@ def run_viewpoint_trials(
 
     With `scene_set` (a `semgrasp.sim.trial_scenes.SceneSet` of viewpoint scenes), the trials
     start from its stored scenes, as `semgrasp.sim.grasp_trials.run_grasp_trials` does."""
-    from semgrasp.sim.trial_runner import run_calibration, run_trials, shard_indices, trial_record
+    from semgrasp.sim.trial_runner import run_trials, trial_record, trial_start
 
     if segmenter:
         load_segmenter(segmenter, segmenter_size, catalogue)  # fail early on a bad checkpoint
-    if scene_set is None:
-        hand_eye, calibration = run_calibration(
-            settings, seed, calibration_views, calibration_noise_px, calibration_method
-        )
-        stored: dict[int, TrialScene] = {}
-        indices = shard_indices(trials, shard)
-    else:
-        settings, seed = scene_set.trial_settings(settings), scene_set.seed
-        hand_eye = scene_set.hand_eye
-        calibration = {"stored": "the scene set's hand-eye estimate", **(scenes_from or {})}
-        scene_set.check_classes(catalogue)
-        stored = scene_set.shard(trials, shard)
-        indices = sorted(stored)
+    settings, seed, hand_eye, calibration, stored, indices = trial_start(
+        settings,
+        seed,
+        trials,
+        shard,
+        scene_set,
+        scenes_from,
+        catalogue,
+        (calibration_views, calibration_noise_px, calibration_method),
+    )
     state = {
         "scenes": stored,
         "settings": settings,

@@ -37,9 +37,9 @@ splits:
   test_ow: {scenes: [1520, 1680], views: [o2], kind: object}
 scenes: {file: clutter-v2/scenes.json.gz, sha256: 17e92adf6a18d549ea96e33600d57160099bd535ba28e5aedc976883282bb7c8}
 trials:
-  dense-s0: {file: clutter-v2/dense-s0.json.gz, sha256: 08801378b389c7efee8b4aaab7ee0a4c6dcfcf45bee5d33da65b19df681958ab}
-  dense-s1: {file: clutter-v2/dense-s1.json.gz, sha256: b7ac8d17edf5a25a8265cd3ec69b874a77e76373980ba43514f46e51383b73fb}
-  stacked-s0: {file: clutter-v2/stacked-s0.json.gz, sha256: 2f6db84c51eba5ddfe6a1dadf7fbdabec4806611f56427b3a13be563fc4f74ae}
-  stacked-s1: {file: clutter-v2/stacked-s1.json.gz, sha256: 2fb4b0c5ac94ce7353b500069b9387fb1507f3105babbdde9b3697d44e583e76}
+  dense-s0: {file: clutter-v2/dense-s0.json.gz, sha256: 60735132ffbb72f1134a2b4e044ce9aa2c14a1b68a834a446ed3601427f678ba}
+  dense-s1: {file: clutter-v2/dense-s1.json.gz, sha256: d19ceb4885c961bbdde1c356622e381241ce535baf8bd5f8a67df4ef5ad05317}
+  stacked-s0: {file: clutter-v2/stacked-s0.json.gz, sha256: 4e87425fd8ff3b53761adde539c1a7a9ac1b1af77d6786b1ad99de3a82ac3230}
+  stacked-s1: {file: clutter-v2/stacked-s1.json.gz, sha256: a28e818a1315c427818af70251bb7aa8cf8fbfddfa3b647db99a27e4c6b24988}
   viewpoint-s0: {file: clutter-v2/viewpoint-s0.json.gz, sha256: e8b989d94768687b46a81630d2396debd0a8d38b52a56a0944480e6c9de7a2dd}
   viewpoint-s1: {file: clutter-v2/viewpoint-s1.json.gz, sha256: 817ae7168e2ce428219951ec7798d2923c5d5c5045d8d2368681ca505b8041c0}

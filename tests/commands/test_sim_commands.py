@@ -148,6 +148,11 @@ def test_sim_scenes_then_sim_grasp_from_them(tmp_path, capsys):
     assert record["settings"]["preset"] == "stacked" and record["settings"]["objects"] == 4
     assert record["scenes"]["file"] == str(scenes) and len(record["scenes"]["sha256"]) == 64
     assert "on stacked (scenes" in capsys.readouterr().out
+    # the oracle takes the scenes' stored rehearsals; executing grasps otherwise, it rehearses
+    assert sum(t["rehearsals_executed"] for t in record["trials"]) == 0
+    full = tmp_path / "full.json"
+    assert main([*argv, "--opening", "full", "--out", str(full)]) == 0
+    assert sum(t["rehearsals_executed"] for t in json.loads(full.read_text())["trials"]) >= 2
     too_many = ["sim", "grasp", "--scenes", str(scenes), "--trials", "3", "--quiet"]
     assert main([*too_many, "--out", str(tmp_path / "x.json")]) == 1
     assert "--trials 3: the scene set holds 2 trials" in capsys.readouterr().err
@@ -189,6 +194,11 @@ def test_sim_scenes_then_sim_viewpoint_from_them_and_the_shipped_sets(tmp_path, 
     images = ["sim", "scenes", "--kind", "images", "--out", str(tmp_path / "i.json")]
     assert main(images) == 1
     assert "--benchmark NAME goes with --kind images" in capsys.readouterr().err
+    assert main([*images, "--benchmark", "clutter-v2", "--trials", "5", "--seed", "2"]) == 1
+    assert "--seed, --trials: the benchmark's definition says these" in capsys.readouterr().err
+    tolerance = [*argv, "--scenes", str(scenes), "--tolerance", "3", "--out", str(shipped)]
+    assert main(tolerance) == 1
+    assert "--tolerance: with --scenes the scene file says these" in capsys.readouterr().err
     assert not (tmp_path / "g.json").exists() and not (tmp_path / "i.json").exists()
 
 

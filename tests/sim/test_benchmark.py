@@ -42,7 +42,7 @@ def test_clutter_v2_validates_its_labels_shows_start_views_and_stores_its_trials
     assert bench.version == 2 and bench.validate_grasps and bench.preset.shader == "forward"
     v1 = load_benchmark("clutter-v1")
     assert not v1.validate_grasps and not v1.trials and v1.preset.shader == "default"
-    assert v1.scenes is None and "scenes" not in v1.to_json()
+    assert v1.image_scenes is None and "scenes" not in v1.to_json()
     assert "validate_grasps" not in v1.to_json()  # v1's definition reads as it always did
     train, val, test = (set(bench.splits[s].scenes()) for s in ("train", "val", "test"))
     assert not (train & val or train & test or val & test)
@@ -63,7 +63,7 @@ def test_clutter_v2_validates_its_labels_shows_start_views_and_stores_its_trials
         if name in grasp:
             assert scenes.settings["preset"] == name.split("-")[0]
     # every image's scene, settled once: the definition's hash, all 1,680 scenes
-    images = read_scene_set(bench.scenes.path(), bench.scenes.sha256, "images")
+    images = read_scene_set(bench.image_scenes.path(), bench.image_scenes.sha256, "images")
     assert sorted(images.scenes) == bench.scene_indices() == list(range(1680))
     assert images.settings == {"benchmark": "clutter-v2", "version": 2}
     assert all(scene.home is None for scene in images.scenes.values())
@@ -156,21 +156,21 @@ def test_clutter_v2_renders_its_stored_scenes_as_it_renders_them_settled_afresh(
 def test_a_stored_scene_file_of_another_benchmark_or_with_scenes_missing_is_refused(tmp_path):
     import numpy as np
 
-    from semgrasp.sim.benchmark import Benchmark, TrialSet, stored_scenes
+    from semgrasp.sim.benchmark import Benchmark, SceneFile, stored_scenes
     from semgrasp.sim.trial_scenes import SceneSet, TrialScene, write_scene_set
 
     bench = load_benchmark("clutter-v2")
     look = np.random.default_rng(0).bit_generator.state
     scene = TrialScene(0, (), np.zeros((0, 4, 4)), None, look)
     for settings, field, reason in (
-        ({"benchmark": "clutter-v9", "version": 2}, "settings", "not of clutter-v2"),
+        ({"benchmark": "clutter-v9", "version": 2}, "settings", "not of clutter-v2 version 2"),
         ({"benchmark": "clutter-v2", "version": 2}, "scenes", "1 scenes missing (the first: 1)"),
     ):
         path = tmp_path / "scenes.json"
         digest = write_scene_set(
             path, SceneSet(settings, bench.seed, np.eye(4), {0: scene}, kind="images")
         )
-        mine = Benchmark(**{**bench.__dict__, "scenes": TrialSet(str(path), digest)})
+        mine = Benchmark(**{**bench.__dict__, "image_scenes": SceneFile(str(path), digest)})
         with pytest.raises(DataError) as error:
             stored_scenes(mine, [0, 1])
         assert error.value.field == field and reason in str(error.value)

@@ -200,12 +200,21 @@ def test_a_stored_scene_replays_its_trial_exactly(renderer, tmp_path):
     assert live["target_object"] == scene.target_object and live["outcome"] == "success"
     # the oracle's grasp is the target draw's first success, stored: nothing rehearsed again
     assert stored.rehearsed == scene.rehearsed and any(o == "success" for *_, o in scene.rehearsed)
-    assert live["rehearsals"] == 0 and live["rehearsed_outcome"] == "success"
+    assert live["rehearsals_executed"] == 0 and live["rehearsed_outcome"] == "success"
+    # what the stored rehearsals spare is what rehearsing afresh gives
+    fresh = grasp_trial(
+        1, 7, settings, OracleMethod(), robot, catalogue, scene=replace(stored, rehearsed=())
+    )
+    assert fresh["rehearsals_executed"] >= 1
+    skip = {"rehearsals_executed"}
+    assert {k: v for k, v in _without_times(fresh).items() if k not in skip} == {
+        k: v for k, v in _without_times(live).items() if k not in skip
+    }
     nudged = grasp_trial(
         1, 7, replace(settings, perturbation=1e-6), OracleMethod(), robot, catalogue, scene=stored
     )
     assert nudged["target_object"] == live["target_object"]  # the same trial, nudged
-    assert nudged["rehearsals"] >= 1  # the stored rehearsals are not the nudged state's
+    assert nudged["rehearsals_executed"] >= 1  # the stored rehearsals are not the nudged state's
 
 
 def test_a_grasp_trial_is_deterministic_for_a_seed(renderer):

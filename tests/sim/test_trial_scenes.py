@@ -30,6 +30,22 @@ SETTINGS = {
 }
 
 
+EXECUTION = {
+    "opening": "margin",
+    "opening_margin": 0.02,
+    "grasp_depth": 0.03,
+    "approach_height": 0.1,
+    "approach_time": 0.6,
+    "close_time": 0.5,
+    "lift": 0.15,
+    "lift_time": 1.0,
+    "hold_time": 2.0,
+    "lift_threshold": 0.075,
+    "table_margin": 0.002,
+    "collision_tolerance": 0.01,
+}
+
+
 def _scene(index=0, target=1):
     rng = np.random.default_rng([3, index])
     objects = tuple(scene_objects(load_catalogue(), 3, rng))
@@ -88,6 +104,20 @@ def _edited(tmp_path, edit):
         (lambda d: d["scenes"][0]["poses"].pop(), "scenes[0]", "2 poses for 3 objects"),
         (lambda d: d["scenes"][0]["objects"][0].pop("mass"), "scenes[0]", "malformed"),
         (lambda d: d["scenes"][0]["rehearsed"][0][0].pop(), "scenes[0]", "not 5 finite numbers"),
+        (lambda d: d["scenes"][0]["rehearsed"][0].__setitem__(2, "yes"), "scenes[0]", "'yes'"),
+        (lambda d: d["scenes"][0]["objects"][0].update(class_id="3"), "scenes[0]", "'3'"),
+        (lambda d: d["scenes"][0].update(rejected_targets=-3), "scenes[0]", "-3 is not a whole"),
+        (lambda d: d["scenes"][0].update(target_object=1.7), "scenes[0]", "1.7 is not a whole"),
+        (lambda d: d.update(scenes=[d["scenes"][0]] * 2), "scenes[1]", "index 0 is there twice"),
+        (lambda d: d.update(scenes=5), "scenes", "not a list of scenes"),
+        (lambda d: d.update(hand_eye=1), None, "malformed header"),
+        (lambda d: d["hand_eye"][0].__setitem__(3, float("nan")), "hand_eye", "not a finite pose"),
+        (lambda d: d.update(execution={"opening": "full"}), "execution", "must name opening, "),
+        (
+            lambda d: d.update(execution={**EXECUTION, "hold_time": "long"}),
+            "execution.hold_time",
+            "not a valid value",
+        ),
         (
             lambda d: d["scenes"][0]["home"][0].__setitem__(3, float("nan")),
             "scenes[0]",
@@ -153,3 +183,23 @@ def test_viewpoint_and_image_scene_files_round_trip_and_are_told_apart(tmp_path)
     write_scene_set(path, SceneSet(settings, 5, np.eye(4), {1: image}, kind="images"))
     with pytest.raises(DataError, match="0 is not a valid value"):
         read_scene_set(path, kind="images")
+
+
+def test_stored_rehearsals_go_only_to_trials_that_execute_grasps_as_they_were_made(tmp_path):
+    from dataclasses import replace
+
+    from semgrasp.sim.grasp_trials import GraspSettings
+    from semgrasp.sim.trial_runner import settings_json
+
+    defaults = {k: v for k, v in settings_json(GraspSettings()).items() if k in EXECUTION}
+    assert defaults == EXECUTION  # the test's table is the trials' defaults
+    path = tmp_path / "scenes.json"
+    scenes = SceneSet(SETTINGS, 0, np.eye(4), {0: _scene()}, execution=EXECUTION)
+    read = read_scene_set(path, write_scene_set(path, scenes))
+    assert read.execution == EXECUTION
+    assert read.shard(1, (0, 1), GraspSettings())[0].rehearsed == _scene().rehearsed
+    for other in (replace(GraspSettings(), opening="full"), replace(GraspSettings(), lift=0.2)):
+        assert read.shard(1, (0, 1), other)[0].rehearsed == ()
+    # a file that does not say how its rehearsals were made: none is taken
+    unsaid = SceneSet(SETTINGS, 0, np.eye(4), {0: _scene()})
+    assert unsaid.shard(1, (0, 1), GraspSettings())[0].rehearsed == ()

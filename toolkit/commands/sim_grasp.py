@@ -90,6 +90,7 @@ def run(args: argparse.Namespace) -> int:
         calibration_options,
         check_perturb,
         check_run_options,
+        refuse_given,
     )
     from semgrasp.core.errors import SemgraspError
     from semgrasp.core.image_io import write_image
@@ -106,20 +107,11 @@ def run(args: argparse.Namespace) -> int:
             console.print(f"{spec.name}: {spec.description}{needs}", highlight=False)
         return 0
     shard, size = check_run_options(args)
-    given = [
-        flag
-        for flag, value in (
-            ("--preset", args.preset),
-            ("--objects", args.objects),
-            ("--targets", args.targets),
-            ("--seed", args.seed or None),  # 0 is the default
-            ("--size", None if args.size == "160x120" else args.size),
-        )
-        if value is not None
-    ]
-    if args.scenes and given:
-        raise SemgraspError(
-            f"{', '.join(given)}: with --scenes the scene file says these; leave them out"
+    if args.scenes:
+        refuse_given(
+            args,
+            {"preset": None, "objects": None, "targets": None, "seed": 0, "size": "160x120"},
+            "with --scenes the scene file says these",
         )
     if args.objects is not None and args.objects < 1:
         raise SemgraspError("--objects: at least 1")

@@ -105,3 +105,15 @@ def check_perturb(value: float) -> float:
     if not 0 <= value <= 0.001:
         raise SemgraspError("--perturb: metres (and radians), from 0 to 0.001")
     return value
+
+
+def refuse_given(args: argparse.Namespace, defaults: dict[str, object], why: str) -> None:
+    """Refuse the options among `defaults` (dest → its default) given another value: they do
+    not apply, for `why` (e.g. "with --scenes the scene file says these")."""
+    from semgrasp.core.errors import SemgraspError
+
+    given = [
+        f"--{name.replace('_', '-')}" for name, v in defaults.items() if getattr(args, name) != v
+    ]
+    if given:
+        raise SemgraspError(f"{', '.join(given)}: {why}; leave them out")

@@ -44,7 +44,7 @@ def run(args: argparse.Namespace) -> int:
     from rich.console import Console
 
     from semgrasp.commands.arguments import backend_of, progress_bar
-    from semgrasp.commands.sim_options import calibration_options, check_run_options
+    from semgrasp.commands.sim_options import calibration_options, check_run_options, refuse_given
     from semgrasp.core.errors import SemgraspError
     from semgrasp.sim.trial_runner import draw_scene_set
     from semgrasp.sim.trial_scenes import write_scene_set
@@ -73,9 +73,11 @@ def run(args: argparse.Namespace) -> int:
     else:
         from semgrasp.sim.viewpoint_trials import ViewpointSettings, draw_viewpoint_scene
 
-        given = [f"--{k}" for k in ("preset", "objects", "targets") if getattr(args, k)]
-        if given:
-            raise SemgraspError(f"{', '.join(given)}: grasp trials' options, not --kind viewpoint")
+        refuse_given(
+            args,
+            {"preset": None, "objects": None, "targets": None},
+            "grasp trials' options, not --kind viewpoint's",
+        )
         draw = draw_viewpoint_scene
         settings = ViewpointSettings(size=size, shader=args.shader)
         what = "viewpoint scenes"
@@ -110,14 +112,27 @@ def _benchmark_scenes(args: argparse.Namespace) -> int:
     from rich.console import Console
 
     from semgrasp.commands.arguments import backend_of, progress_bar
-    from semgrasp.core.errors import SemgraspError
+    from semgrasp.commands.sim_options import refuse_given
     from semgrasp.sim.benchmark import draw_benchmark_scenes
     from semgrasp.sim.trial_scenes import write_scene_set
 
-    given = [f"--{k}" for k in ("preset", "objects", "targets") if getattr(args, k)]
-    given += ["--seed"] * bool(args.seed) + ["--size"] * (args.size != "160x120")
-    if given:
-        raise SemgraspError(f"{', '.join(given)}: the benchmark's definition says these")
+    refuse_given(
+        args,
+        {
+            "preset": None,
+            "objects": None,
+            "targets": None,
+            "seed": 0,
+            "size": "160x120",
+            "trials": 200,
+            "shader": "forward",
+            "catalogue": None,
+            "calibration_views": 15,
+            "calibration_noise": 0.2,
+            "hand_eye_method": "tsai",
+        },
+        "the benchmark's definition says these (every scene of it, settled, no camera)",
+    )
     with progress_bar("sim scenes", quiet=args.quiet) as progress:
         scene_set = draw_benchmark_scenes(
             args.benchmark, workers=args.workers, backend=backend_of(args), progress=progress

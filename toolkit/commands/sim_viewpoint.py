@@ -64,7 +64,8 @@ def configure(parser: argparse.ArgumentParser) -> None:
         metavar="FILE",
         help="start every trial from the stored scenes of FILE (`semgrasp sim scenes --kind "
         "viewpoint`), or of a shipped benchmark's set NAME:SET (clutter-v2:viewpoint-s0, "
-        "hash-checked): its size, seed and hand-eye estimate replace those options",
+        "hash-checked): its size, seed, centring tolerance and hand-eye estimate replace "
+        "those options",
     )
     add_run_options(parser, trials=20, out="runs/sim/viewpoint.json")
 
@@ -75,24 +76,22 @@ def run(args: argparse.Namespace) -> int:
     from rich.console import Console
 
     from semgrasp.commands.arguments import backend_of, progress_bar
-    from semgrasp.commands.sim_options import calibration_options, check_run_options
+    from semgrasp.commands.sim_options import (
+        calibration_options,
+        check_run_options,
+        refuse_given,
+    )
     from semgrasp.core.errors import SemgraspError
     from semgrasp.core.image_io import write_image
     from semgrasp.core.records import device_facts, make_record, write_record
     from semgrasp.sim.viewpoint_trials import ViewpointSettings, run_viewpoint_trials
 
     shard, size = check_run_options(args)
-    given = [
-        flag
-        for flag, value in (
-            ("--seed", args.seed or None),  # 0 is the default
-            ("--size", None if args.size == "160x120" else args.size),
-        )
-        if value is not None
-    ]
-    if args.scenes and given:
-        raise SemgraspError(
-            f"{', '.join(given)}: with --scenes the scene file says these; leave them out"
+    if args.scenes:
+        refuse_given(
+            args,
+            {"seed": 0, "size": "160x120", "tolerance": None},
+            "with --scenes the scene file says these",
         )
     if args.max_steps < 1 or args.step <= 0:
         raise SemgraspError("--max-steps: at least 1; --step: positive")
