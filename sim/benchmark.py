@@ -201,10 +201,12 @@ def make_benchmark(
     workers: int | str = 1,
     backend: Backend = LOCAL,
     overwrite: bool = False,
+    resume: bool = False,
     progress=None,
 ) -> SynthSummary:
     """Write benchmark `name` to `out`: every split, or only `splits`, each cut to its first
-    `limit` scenes when given (a slice whose images are byte-identical to the full run's)."""
+    `limit` scenes when given (a slice whose images are byte-identical to the full run's);
+    `resume` finishes an interrupted run (`semgrasp.sim.synth.generate`)."""
     from semgrasp.core.atomic import atomic_write_json
     from semgrasp.sim.synth import generate
 
@@ -235,6 +237,7 @@ def make_benchmark(
         record={"benchmark": benchmark.to_json(), "splits": chosen, "limit": limit},
         progress=progress,
         stored_scenes=stored,
+        resume=resume,
     )
     atomic_write_json(Path(out) / "benchmark.json", benchmark.to_json())
     return summary

@@ -300,7 +300,13 @@ def _write_scene(index: int) -> list[tuple[str, dict[str, Any]]]:
         part["grasp_trials"] = sample.meta.get("grasp_trials", 0)
         part["grasps_dropped"] = sample.meta.get("grasps_dropped", 0)
         parts.append((sample.stem, part))
-    return parts
+    # through JSON, as a resumed run reads them back: every run finishes from the same parts
+    parts = json.loads(json.dumps(parts))
+    atomic_write_json(out / JOURNAL / "parts" / f"{index:05d}.json", parts)
+    return [(stem, part) for stem, part in parts]
+
+
+JOURNAL = ".semgrasp-synth"  # the scenes done so far (parts/<scene>.json), until the run ends
 
 
 @dataclass
@@ -319,6 +325,7 @@ class SynthSummary:
     grasp_trials: int = 0
     negative_grasps: int = 0
     grasps_dropped: int = 0  # labels past the cap per object, not executed (validation)
+    resumed: int = 0  # scenes an interrupted run had made, kept
 
     def to_json(self) -> dict[str, Any]:
         return asdict(self)
@@ -354,6 +361,7 @@ def generate(
     record: Mapping[str, Any] | None = None,
     progress=None,
     stored_scenes: Mapping[int, Any] | None = None,
+    resume: bool = False,
 ) -> SynthSummary:
     """Generate `scenes` scenes of `preset` into `out`; `size` is (width, height) in pixels.
 
@@ -369,6 +377,11 @@ def generate(
     `stored_scenes` (settled scenes by index, `settle_scene`'s, e.g. a benchmark's stored
     set) are rendered from their stored poses, not settled again.
 
+    Resumable: each scene's files are written, then its part (what the aggregate files need)
+    goes into ``OUT/.semgrasp-synth/parts/``; with `resume`, an interrupted run with the same
+    arguments keeps the scenes done and makes the rest — the result equals an uninterrupted
+    run — and another run's folder is refused. The journal is deleted when the run ends.
+
     The views of the first `preview` scenes are also drawn to ``OUT/preview/<stem>.png``
     (image | class map | grasps). The scenes are rendered by `workers` spawned processes
     (``"auto"``: `semgrasp.core.parallel.resolve_workers`) of this machine or of `backend`.
@@ -377,7 +390,7 @@ def generate(
     indices = list(range(scenes)) if isinstance(scenes, int) else [int(i) for i in scenes]
     size = tuple(size or spec.size)
     out = Path(out)
-    with output_folder(out, overwrite=overwrite):
+    with output_folder(out, overwrite=overwrite, resume=resume, resumable=True):
         return _generate(
             out,
             spec,
@@ -396,7 +409,43 @@ def generate(
             scenes=None
             if stored_scenes is None
             else {i: stored_scenes[i] for i in indices if i in stored_scenes},
+            resume=resume,
         )
+
+
+def _journal(out: Path, job: dict[str, Any], resume: bool) -> dict[int, list]:
+    """Start `out`'s journal with `job` (the run's arguments as JSON) or, with `resume`, read
+    it: the parts of the scenes done, by scene index."""
+    from semgrasp.core.atomic import remove_stale_temporaries
+    from semgrasp.core.errors import SemgraspError
+    from semgrasp.core.ownership import occupied
+
+    journal = out / JOURNAL
+    done: dict[int, list] = {}
+    if resume and occupied(out):
+        try:
+            previous = json.loads((journal / "job.json").read_text(encoding="utf-8"))
+        except (OSError, ValueError):
+            raise SemgraspError(
+                f"{out} holds no interrupted synth run to resume (no {JOURNAL}/job.json: it "
+                "finished, or semgrasp synth did not make it); use --overwrite to replace it"
+            ) from None
+        changed = sorted(k for k in job.keys() | previous.keys() if previous.get(k) != job.get(k))
+        if changed:
+            raise SemgraspError(
+                f"cannot resume {out}: the interrupted run differs in {', '.join(changed)}; "
+                "use the same arguments, or --overwrite to start again"
+            )
+        remove_stale_temporaries(out)
+        for part_file in sorted((journal / "parts").glob("*.json")):
+            try:
+                done[int(part_file.stem)] = json.loads(part_file.read_text(encoding="utf-8"))
+            except (OSError, ValueError):
+                part_file.unlink()  # unreadable: that scene is made again
+        return done
+    (journal / "parts").mkdir(parents=True, exist_ok=True)
+    atomic_write_json(journal / "job.json", job)
+    return done
 
 
 def _generate(
@@ -416,12 +465,32 @@ def _generate(
     record: Mapping[str, Any] | None,
     progress,
     scenes: Mapping[int, Any] | None,
+    resume: bool,
 ) -> SynthSummary:
+    import shutil
+
     from semgrasp.core.parallel import parallel_map
     from semgrasp.datasets.formats import writer_class
 
     start = time.perf_counter()
     catalogue_path = None if catalogue is None else str(catalogue)
+    job = json.loads(
+        json.dumps(
+            {
+                "preset": asdict(spec),
+                "scenes": indices,
+                "seed": seed,
+                "size": list(size),
+                "val_fraction": val_fraction,
+                "catalogue": catalogue_path,
+                "preview": preview,
+                "validate_grasps": validate_grasps,
+                "record": dict(record or {}),
+            },
+            default=str,
+        )
+    )
+    done = _journal(out, job, resume)
     class_names = load_catalogue(catalogue_path).label_names
     writer_names = ("voc", "coco")
     writers = {
@@ -436,16 +505,22 @@ def _generate(
         "args": (spec, size, seed, catalogue_path, str(out), writer_names, validate_grasps, scenes),
         "preview": preview,
     }
-    parts: list[tuple[str, dict[str, Any]]] = []
+    todo = [index for index in indices if index not in done]
     # validated labels' outcomes depend on the process's state: fresh workers, which agree
     scene_parts = parallel_map(
-        _write_scene, indices, workers=workers, state=state, backend=backend, spawn=True,
+        _write_scene, todo, workers=workers, state=state, backend=backend, spawn=True,
         fresh=validate_grasps,
     )  # fmt: skip
-    for done, one_scene in enumerate(scene_parts, start=1):
-        parts.extend(one_scene)
-        if progress is not None:
-            progress(done, len(indices))
+    try:
+        if progress is not None and done:
+            progress(len(done), len(indices))
+        for index, one_scene in zip(todo, scene_parts, strict=True):
+            done[index] = one_scene
+            if progress is not None:
+                progress(len(done), len(indices))
+    finally:
+        scene_parts.close()
+    parts = [(stem, part) for index in indices for stem, part in done[index]]
     for name, writer in writers.items():
         writer.finish([(stem, part[name]) for stem, part in parts])
     if image_sets is None:
@@ -471,7 +546,9 @@ def _generate(
         grasp_trials=sum(p["grasp_trials"] for _, p in parts),
         negative_grasps=sum(p["negative_grasps"] for _, p in parts),
         grasps_dropped=sum(p.get("grasps_dropped", 0) for _, p in parts),
+        resumed=len(indices) - len(todo),
     )
     record = {"kind": "synth", **summary.to_json(), "preset_spec": asdict(spec), **(record or {})}
     atomic_write_text(out / "synth.json", json.dumps(record, indent=2) + "\n")
+    shutil.rmtree(out / JOURNAL, ignore_errors=True)
     return summary

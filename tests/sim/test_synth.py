@@ -105,6 +105,38 @@ def test_refuses_a_non_empty_folder(dataset):
         generate(dataset, "demo", scenes=1)
 
 
+def test_an_interrupted_run_resumes_to_the_bytes_of_an_uninterrupted_one(dataset, tmp_path):
+    from semgrasp.core.errors import SemgraspError
+    from semgrasp.sim.synth import JOURNAL, generate
+
+    out = tmp_path / "demo"
+
+    def stop_after_two(done, total):
+        if done == 2:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        generate(out, "demo", scenes=4, seed=3, size=(160, 120), progress=stop_after_two)
+    assert sorted(p.name for p in (out / JOURNAL / "parts").iterdir()) == [
+        "00000.json",
+        "00001.json",
+    ]
+    assert not (out / "annotations.json").exists()
+    with pytest.raises(SemgraspError, match="not empty.*--resume"):
+        generate(out, "demo", scenes=4, seed=3, size=(160, 120))
+    with pytest.raises(SemgraspError, match="differs in seed"):
+        generate(out, "demo", scenes=4, seed=5, size=(160, 120), resume=True)
+    summary = generate(out, "demo", scenes=4, seed=3, size=(160, 120), resume=True)
+    assert summary.resumed == 2 and summary.images == 8 and not (out / JOURNAL).exists()
+    ledger = ".semgrasp-owned"
+    first, second = _files(dataset), _files(out)
+    first.pop(ledger), second.pop(ledger)
+    assert first.keys() == second.keys()
+    assert [name for name in first if first[name] != second[name]] == []
+    with pytest.raises(SemgraspError, match="no interrupted synth run to resume"):
+        generate(out, "demo", scenes=4, seed=3, size=(160, 120), resume=True)
+
+
 @pytest.mark.parametrize("extra", [[], ["--object-wise"]], ids=["plain", "object-wise"])
 def test_kfold_keeps_each_scene_in_one_fold_with_no_rule(dataset, tmp_path, capsys, extra):
     from semgrasp.datasets.splits import read_split

@@ -89,6 +89,12 @@ def configure(parser: argparse.ArgumentParser) -> None:
         "failures become the images' negative_grasps (costs physics time per label)",
     )
     parser.add_argument("--overwrite", action="store_true", help="replace a non-empty OUT")
+    parser.add_argument(
+        "--resume",
+        action="store_true",
+        help="finish an interrupted run into OUT with the same arguments: the scenes it made "
+        "are kept, the rest made (the result equals an uninterrupted run)",
+    )
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
@@ -124,6 +130,7 @@ def run(args: argparse.Namespace) -> int:
             val_fraction=args.val_fraction,
             catalogue=args.catalogue,
             overwrite=args.overwrite,
+            resume=args.resume,
             preview=args.preview,
             validate_grasps=args.validate_grasps,
             progress=progress,
@@ -153,6 +160,7 @@ def _run_benchmark(args: argparse.Namespace) -> int:
             workers=args.workers,
             backend=backend_of(args),
             overwrite=args.overwrite,
+            resume=args.resume,
             progress=progress,
         )
     _print_summary(summary)
@@ -172,7 +180,9 @@ def _print_summary(summary) -> None:
     )
     Console().print(
         f"{summary.scenes} scenes → {summary.images} images, {summary.instances} instances, "
-        f"{summary.grasps} grasps{validated} in {summary.seconds:.1f} s; wrote {summary.out} "
+        f"{summary.grasps} grasps{validated} in {summary.seconds:.1f} s"
+        f"{f' ({summary.resumed} scenes kept from the interrupted run)' if summary.resumed else ''}"
+        f"; wrote {summary.out} "
         "(VOC + annotations.json + depth/ + cameras/ + synth.json)",
         highlight=False,
     )
