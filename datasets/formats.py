@@ -1,6 +1,6 @@
 """The format registry and the Reader / Writer protocol every dataset format implements.
 
-A conversion is a reader piped into a writer (DESIGN.md): no pairwise converter code. A format
+A conversion is a reader piped into a writer (docs/formats.md): no pairwise converter code. A format
 is one `FormatSpec` in `FORMATS`, naming its reader and writer classes by import path
 (``"semgrasp.datasets.voc:VOCReader"``) so that listing formats, and ``semgrasp --help``,
 import nothing heavy. `reader_class(name)` / `writer_class(name)` import them on demand.

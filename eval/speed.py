@@ -1,4 +1,4 @@
-"""The FPS protocol: how semgrasp times a model (DESIGN.md, Metrics: Speed).
+"""The FPS protocol: how semgrasp times a model (docs/segmentation.md, "Speed: the FPS protocol").
 
 - Fixed input size and batch; random weights are fine (speed does not depend on them).
 - The model is in eval mode under ``torch.inference_mode()``; fp32 unless asked otherwise.
@@ -13,7 +13,7 @@
   count, dtype and library versions go into the record.
 - Several candidates are timed **alternately** (one iteration each, in rotating order), so a
   change in machine load hits all of them alike; the ratio of medians is reported.
-- `fps_target`: the target of issue #20 (≥ 100 network FPS for the improved model at 512²,
+- `fps_target`: the project's speed target (≥ 100 network FPS for the improved model at 512²,
   batch 1) with its verdict, judged only on a GPU.
 """
 
@@ -313,7 +313,7 @@ def benchmark(
     return result
 
 
-TARGET_FPS = 100.0  # issue #20: improved DeepLabV3+, 512², batch 1, an H100-class GPU
+TARGET_FPS = 100.0  # improved DeepLabV3+, 512², batch 1, an H100-class GPU
 
 
 def fps_target(fields: dict[str, Any], device: str) -> dict[str, Any] | None:

@@ -44,7 +44,7 @@ def improved_deeplabv3plus(num_classes: int, **options: Any) -> nn.Module:
     return build_deeplabv3plus(num_classes, backbone="mobilenet_v2", **options)
 
 
-# ---- grasp networks (issue #7): output N×4×H×W maps (quality, cos 2θ, sin 2θ, width) -------
+# ---- grasp networks: output N×4×H×W maps (quality, cos 2θ, sin 2θ, width) -------
 # Parameter counts measured from built models (tests/models/test_grasp_networks.py checks them).
 
 
@@ -113,7 +113,7 @@ def ggcnn2(num_classes: int | None = None, **options: Any) -> nn.Module:
     return GGCNN2(**options)
 
 
-# ---- box detectors (issue #8): torchvision detection outputs (boxes, labels, scores) -------
+# ---- box detectors: torchvision detection outputs (boxes, labels, scores) -------
 
 
 @register_model(
@@ -137,7 +137,7 @@ def ssdlite(num_classes: int, **options: Any) -> nn.Module:
     return build_ssdlite(num_classes, **options)
 
 
-# ---- REM (issue #11): one-stage anchor-grid grasp detector, output N×2×A×channels×G×G -----
+# ---- REM: one-stage anchor-grid grasp detector, output N×2×A×channels×G×G -----
 # (final and intermediate heads, layout of semgrasp.grasps.grasp_anchors). anchor_sizes "auto" is
 # resolved by the grasp task from the training grasps; a built model needs actual pairs.
 

@@ -9,7 +9,7 @@ every link, so the hand stays where it is driven and pushes on what it meets wit
 Why a driven joint chain and not a kinematically moved root: a kinematic (teleported) hand
 passes through objects with unbounded force, while joint drives keep contacts physical, and
 PhysX articulations solve the chain as one body (stable with stiff drives at 1/240 s). The
-three revolute joints give full orientation control, so oblique approaches work; issue #9's
+three revolute joints give full orientation control, so oblique approaches work; an
 x, y, z + yaw arm is the same chain with pitch and roll held at 0. At zero joint angles the
 hand looks straight down (hand +z = world −z, hand +x = world +x), so the z-y-x Euler angles'
 singularity (pitch ±90°) is reached only when the closing direction is vertical, i.e. for

@@ -5,8 +5,8 @@ benchmark makes the first `scenes` scenes of a benchmark split as `semgrasp synt
 makes them, validates their labels the same way, then executes a random sample of the kept
 labels once more with every settled pose nudged by up to `perturbation` metres and radians
 (`semgrasp.sim.clutter_scene.perturb_poses`: the size of the floating-point detail in which
-two CPUs' PhysX runs differ) and counts those that still succeed. Target (issue #27): at
-least 97 % of a 500-label sample.
+two CPUs' PhysX runs differ) and counts those that still succeed. Target (docs/benchmarks.md):
+at least 97 % of a 500-label sample.
 """
 
 from __future__ import annotations

@@ -8,8 +8,8 @@ measured from the first finished scene to the last.
 
 `renderer_start` measures that set-up alone, in fresh processes (`semgrasp.sim.render_probe`:
 import, scene, first frame): once with an empty shader cache (the first-ever start) and
-once more with the cache that start filled (`semgrasp.core.render_cache`). Targets (issue
-#20, one worker): first scene ≤ 1.5 s, ≥ 8 scenes/s overall.
+once more with the cache that start filled (`semgrasp.core.render_cache`). Targets (one
+worker): first scene ≤ 1.5 s, ≥ 8 scenes/s overall.
 """
 
 from __future__ import annotations
@@ -24,7 +24,7 @@ from semgrasp.sim.synth import PRESETS, generate
 
 TARGET_FIRST_SCENE_S = 1.5
 TARGET_SCENES_PER_S = 8.0
-TARGET_FIRST_PICTURE_S = 1.5  # a fresh process's first picture, empty shader cache (#27)
+TARGET_FIRST_PICTURE_S = 1.5  # a fresh process's first picture, empty shader cache
 
 # (name in the record, camera shader pack), run in this order in one fresh shader cache: the
 # forward pack first-ever, then cached; then SAPIEN's own pack (clutter-v1's), whose shaders

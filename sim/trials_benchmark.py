@@ -1,5 +1,5 @@
 """`semgrasp bench trials`: grasp trials per minute of `semgrasp sim grasp`, per method and
-worker count, against the targets of issue #20 (≥ 300 trials/min on one worker for every
+worker count, against the project's targets (≥ 300 trials/min on one worker for every
 method; ≥ 1.7× from one worker to two).
 
 Each run is `run_grasp_trials` as the command runs it (hand-eye calibration, spawned workers

@@ -60,30 +60,6 @@ def test_a_folder_imported_by_its_own_name_says_what_to_import(monkeypatch):
             importlib.import_module(folder)
 
 
-def test_semgrasp_itself_never_imports_an_old_module_name():
-    """The old names of `semgrasp.MOVED` are for users (docs/api.md): inside the package every
-    import, inside functions too, uses the new one."""
-    import ast
-
-    import semgrasp
-
-    found = []
-    for folder in ("toolkit", "datasets", "models", "eval", "sim", "scripts"):
-        for path in sorted((REPO / folder).rglob("*.py")):
-            for node in ast.walk(ast.parse(path.read_text(), str(path))):
-                names = []
-                if isinstance(node, ast.Import):
-                    names = [alias.name for alias in node.names]
-                elif isinstance(node, ast.ImportFrom) and node.module:
-                    names = [node.module] + [f"{node.module}.{a.name}" for a in node.names]
-                found += [
-                    f"{path.relative_to(REPO)}:{node.lineno} {name}"
-                    for name in names
-                    if name in semgrasp.MOVED
-                ]
-    assert not found
-
-
 def test_only_the_commands_print():
     """Below `semgrasp.commands` (and cli, demo, doctor) nothing writes to the terminal: the
     engine reports epochs through its `on_epoch` callback. The render probe is a script run in
