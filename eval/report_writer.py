@@ -26,6 +26,7 @@ from typing import Any
 
 from semgrasp.core.atomic import atomic_write_bytes, atomic_write_json, atomic_write_text
 from semgrasp.core.csv_safe import csv_text
+from semgrasp.core.terminal import shown
 from semgrasp.eval.leaderboard import REFERENCE_COLUMNS, Column, Leaderboard, Table, is_missing
 from semgrasp.eval.record_frame import csv_value
 from semgrasp.eval.report_plots import Plot
@@ -95,8 +96,9 @@ _MD_ESCAPES = str.maketrans(
 
 def _md_escape(text: str) -> str:
     """`text` as inert Markdown on one line: no HTML (``<`` ``>`` ``&`` as entities), no link
-    or image (``[`` ``]`` escaped), no table cell break (``|`` escaped, line breaks as spaces)."""
-    return html.escape(text, quote=False).translate(_MD_ESCAPES)
+    or image (``[`` ``]`` escaped), no table cell break (``|`` escaped, line breaks as spaces),
+    no control character a terminal showing the file would obey (`shown`)."""
+    return shown(html.escape(text, quote=False).translate(_MD_ESCAPES))
 
 
 def _md_table(columns: list[Column], rows: list[dict[str, Any]]) -> list[str]:

@@ -185,7 +185,19 @@ def _notes(name: str) -> Iterator[None]:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    argv = list(sys.argv[1:] if argv is None else argv)
+    """Run the command of `argv` (default ``sys.argv[1:]``); returns its exit status. What
+    it prints is `semgrasp.core.terminal.shown`: text from data cannot act on the terminal."""
+    from semgrasp.core.terminal import TerminalStream
+
+    streams = sys.stdout, sys.stderr
+    sys.stdout, sys.stderr = TerminalStream(sys.stdout), TerminalStream(sys.stderr)
+    try:
+        return _main(list(sys.argv[1:] if argv is None else argv))
+    finally:
+        sys.stdout, sys.stderr = streams
+
+
+def _main(argv: list[str]) -> int:
     command, rest = _find(argv)
     if command is None:
         if argv and argv[0] in GROUPS:

@@ -133,15 +133,16 @@ def progress_bar(description: str, *, quiet: bool = False) -> Iterator[Callable[
     if quiet or not sys.stderr.isatty():
         yield lambda done, total: None  # and rich not imported: it is start-up time
         return
-    from rich.console import Console
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeRemainingColumn
+
+    from semgrasp.core.terminal import SafeConsole
 
     bar = Progress(
         "[progress.description]{task.description}",
         BarColumn(),
         MofNCompleteColumn(),
         TimeRemainingColumn(),
-        console=Console(stderr=True),
+        console=SafeConsole(stderr=True),
     )
     task = bar.add_task(description, total=None)
 

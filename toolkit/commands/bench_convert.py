@@ -44,10 +44,9 @@ def configure(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     import shlex
 
-    from rich.console import Console
-
     from semgrasp.core.errors import SemgraspError
     from semgrasp.core.records import make_record, write_record
+    from semgrasp.core.terminal import SafeConsole
     from semgrasp.datasets.convert_benchmark import run_benchmark
 
     fixtures = Path(args.fixtures)
@@ -56,7 +55,7 @@ def run(args: argparse.Namespace) -> int:
     command = shlex.split(args.labelme_converter) if args.labelme_converter else None
     if args.labelme_converter is not None and not command:
         raise SemgraspError("--labelme-converter is empty; give the command that runs it")
-    console = Console(soft_wrap=True)
+    console = SafeConsole(soft_wrap=True)
     with console.status(f"converting {args.images} images {args.repeats} times…"):
         results = run_benchmark(
             fixtures,

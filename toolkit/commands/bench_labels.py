@@ -32,11 +32,10 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from rich.console import Console
-
     from semgrasp.commands.sim_options import check_perturb
     from semgrasp.core.errors import SemgraspError
     from semgrasp.core.records import make_record, write_record
+    from semgrasp.core.terminal import SafeConsole
     from semgrasp.sim.label_benchmark import run_label_benchmark
 
     if args.scenes < 1 or args.sample < 1:
@@ -54,7 +53,7 @@ def run(args: argparse.Namespace) -> int:
             f"{args.benchmark} {args.split}: no label was kept in {args.scenes} scenes"
         )
     met = result["meets_targets"]["still_succeed_share"]
-    Console().print(
+    SafeConsole().print(
         f"{result['labels_kept']} of {result['labels_executed']} labels kept "
         f"({100 * result['kept_share']:.1f} %) in {result['scenes']} {args.split} scenes; "
         f"{result['still_succeed']} of {result['sample']} executed again succeed "
@@ -63,5 +62,5 @@ def run(args: argparse.Namespace) -> int:
         highlight=False,
     )
     path = write_record(args.out, make_record("bench.labels", **result))
-    Console().print(f"record written to {path}", highlight=False)
+    SafeConsole().print(f"record written to {path}", highlight=False)
     return 0

@@ -28,11 +28,11 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from rich.console import Console
     from rich.table import Table
 
     from semgrasp.commands.arguments import parse_size
     from semgrasp.core.records import make_record, write_record
+    from semgrasp.core.terminal import SafeConsole
     from semgrasp.sim.synth_benchmark import run_synth_benchmark
 
     height, width = parse_size(args.size)
@@ -56,7 +56,7 @@ def run(args: argparse.Namespace) -> int:
             f"{run_['scenes_per_s']:.2f}",
             f"{run_['steady_scenes_per_s']:.2f}",
         )
-    console = Console()
+    console = SafeConsole()
     console.print(table)
     labels = {
         "first_ever": "forward shaders, empty cache",

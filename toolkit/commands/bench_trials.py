@@ -39,12 +39,12 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from rich.console import Console
     from rich.table import Table
 
     from semgrasp.commands.arguments import backend_of, parse_size
     from semgrasp.core.errors import SemgraspError
     from semgrasp.core.records import device_facts, make_record, write_record
+    from semgrasp.core.terminal import SafeConsole
     from semgrasp.sim.trials_benchmark import run_trials_benchmark
 
     methods = tuple(m for m in args.methods.split(",") if m)
@@ -79,7 +79,7 @@ def run(args: argparse.Namespace) -> int:
             f"{run_['trials_per_minute']:.1f}",
             "-" if steady is None else f"{steady:.1f}",
         )
-    console = Console()
+    console = SafeConsole()
     console.print(table)
     targets = result["targets"]
     for method, met in result["meets_targets"].items():

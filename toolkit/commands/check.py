@@ -23,12 +23,11 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from rich.console import Console
-
     from semgrasp.core.records import make_record, write_record
+    from semgrasp.core.terminal import SafeConsole
     from semgrasp.datasets.check import check_dataset
 
-    console = Console(soft_wrap=True)
+    console = SafeConsole(soft_wrap=True)
     with console.status("checking…"):
         report = check_dataset(
             args.dataset,

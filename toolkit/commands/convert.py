@@ -210,10 +210,9 @@ def run(args: argparse.Namespace) -> int:
 def run_conversion(args: argparse.Namespace, **engine_options: Any) -> int:
     """Run the conversion the parsed `args` describe; `engine_options` go to `convert()`
     (``semgrasp augment`` passes its reader wrapper this way)."""
-    from rich.console import Console
-
     from semgrasp.commands.arguments import progress_bar
     from semgrasp.core.records import make_record, write_record
+    from semgrasp.core.terminal import SafeConsole
     from semgrasp.datasets.convert import convert
 
     read_options, write_options = collect_options(args)
@@ -236,7 +235,7 @@ def run_conversion(args: argparse.Namespace, **engine_options: Any) -> int:
             progress=progress,
             **engine_options,
         )
-    console = Console(soft_wrap=True)
+    console = SafeConsole(soft_wrap=True)
     print_summary(console, summary)
     _class_id_notice(console, args, summary)
     if args.summary:

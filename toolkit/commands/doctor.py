@@ -18,13 +18,13 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from rich.console import Console
     from rich.table import Table
 
     from semgrasp.core.records import make_record, write_record
+    from semgrasp.core.terminal import SafeConsole
     from semgrasp.doctor import FAIL, checks_to_json, run_doctor
 
-    console = Console()
+    console = SafeConsole()
     with console.status("checking the installation…"):
         checks = run_doctor(render=not args.no_render, render_timeout_s=args.render_timeout)
     table = Table(title="semgrasp doctor", show_lines=False)

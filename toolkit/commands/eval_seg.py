@@ -108,11 +108,12 @@ def run(args: argparse.Namespace) -> int:
 def _print_classes(per_class: list[dict]) -> None:
     """The per-class IoU and accuracy (%), as mmsegmentation prints them; ``-`` for a class
     absent from both truth and prediction (excluded, not 0)."""
-    from rich.console import Console
     from rich.table import Table
+
+    from semgrasp.core.terminal import SafeConsole
 
     table = Table("class", "IoU %", "Acc %")
     for row in per_class:
         cells = ["-" if row[key] is None else f"{100 * row[key]:.2f}" for key in ("iou", "acc")]
         table.add_row(str(row["name"]), *cells)
-    Console(soft_wrap=True).print(table)
+    SafeConsole(soft_wrap=True).print(table)

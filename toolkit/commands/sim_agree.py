@@ -19,10 +19,9 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from rich.console import Console
-
     from semgrasp.core.errors import DataError, SemgraspError
     from semgrasp.core.records import make_record, read_record, write_record
+    from semgrasp.core.terminal import SafeConsole
     from semgrasp.sim.trial_runner import outcome_agreement
 
     if args.min_share is not None and not 0 <= args.min_share <= 1:
@@ -38,7 +37,7 @@ def run(args: argparse.Namespace) -> int:
         f"{result['agree']} of {result['trials']} trials end alike ({100 * result['share']:.1f} %)"
     ]
     lines += [f"  trial {i}: {a} / {b}" for i, a, b in result["differ"]]
-    Console().print("\n".join(lines), highlight=False)
+    SafeConsole().print("\n".join(lines), highlight=False)
     if args.out:
         write_record(
             args.out,

@@ -20,12 +20,12 @@ def configure(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     import math
 
-    from rich.console import Console
     from rich.table import Table
 
     from semgrasp.commands.arguments import parse_size
     from semgrasp.core.errors import SemgraspError
     from semgrasp.core.records import make_record, write_record
+    from semgrasp.core.terminal import SafeConsole
     from semgrasp.sim.camera_geometry import intrinsics
     from semgrasp.sim.hand_eye import BoardSpec, calibrate
     from semgrasp.sim.robot import DEFAULT_MOUNT
@@ -45,7 +45,7 @@ def run(args: argparse.Namespace) -> int:
         table.add_row(
             result.method, f"{result.rotation_error_deg:.3f}", f"{result.translation_error_mm:.2f}"
         )
-    console = Console()
+    console = SafeConsole()
     console.print(table)
     record = make_record(
         "sim.hand_eye",

@@ -83,8 +83,6 @@ def configure(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     from pathlib import Path
 
-    from rich.console import Console
-
     from semgrasp.commands.arguments import backend_of, progress_bar
     from semgrasp.commands.sim_options import (
         calibration_options,
@@ -95,10 +93,11 @@ def run(args: argparse.Namespace) -> int:
     from semgrasp.core.errors import SemgraspError
     from semgrasp.core.image_io import write_image
     from semgrasp.core.records import device_facts, make_record, write_record
+    from semgrasp.core.terminal import SafeConsole
     from semgrasp.pipelines.methods import METHODS, option_flag
     from semgrasp.sim.grasp_trials import GraspSettings, run_grasp_trials
 
-    console = Console()
+    console = SafeConsole()
     if args.method == "list":
         for spec in METHODS.values():
             needs = (

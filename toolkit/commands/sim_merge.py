@@ -13,10 +13,9 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from rich.console import Console
-
     from semgrasp.core.errors import DataError, SemgraspError
     from semgrasp.core.records import make_record, read_record, write_record
+    from semgrasp.core.terminal import SafeConsole
     from semgrasp.sim import grasp_trials, viewpoint_trials
     from semgrasp.sim.trial_runner import merge_records
 
@@ -33,7 +32,7 @@ def run(args: argparse.Namespace) -> int:
     merged = merge_records(records, kinds[kind])
     merged.pop("kind", None)
     write_record(args.out, make_record(kind, **merged))
-    Console().print(
+    SafeConsole().print(
         f"merged {len(records)} records: {merged['successes']}/{merged['trials_scored']} "
         f"successes; wrote {args.out}",
         highlight=False,

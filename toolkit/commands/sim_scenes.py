@@ -41,11 +41,10 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from rich.console import Console
-
     from semgrasp.commands.arguments import backend_of, progress_bar
     from semgrasp.commands.sim_options import calibration_options, check_run_options, refuse_given
     from semgrasp.core.errors import SemgraspError
+    from semgrasp.core.terminal import SafeConsole
     from semgrasp.sim.trial_runner import draw_scene_set
     from semgrasp.sim.trial_scenes import write_scene_set
 
@@ -101,7 +100,7 @@ def run(args: argparse.Namespace) -> int:
         facts = f"{targets} with a target, {rejected} target draws rejected"
     else:
         facts = f"{rejected} scene draws rejected (no goal view)"
-    Console().print(
+    SafeConsole().print(
         f"{len(scene_set.scenes)} {what} (seed {args.seed}): {facts}; {args.out} sha256 {digest}",
         highlight=False,
     )
@@ -109,10 +108,9 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _benchmark_scenes(args: argparse.Namespace) -> int:
-    from rich.console import Console
-
     from semgrasp.commands.arguments import backend_of, progress_bar
     from semgrasp.commands.sim_options import refuse_given
+    from semgrasp.core.terminal import SafeConsole
     from semgrasp.sim.benchmark import draw_benchmark_scenes
     from semgrasp.sim.trial_scenes import write_scene_set
 
@@ -138,7 +136,7 @@ def _benchmark_scenes(args: argparse.Namespace) -> int:
             args.benchmark, workers=args.workers, backend=backend_of(args), progress=progress
         )
     digest = write_scene_set(args.out, scene_set)
-    Console().print(
+    SafeConsole().print(
         f"{len(scene_set.scenes)} settled scenes of {args.benchmark}; {args.out} sha256 {digest}",
         highlight=False,
     )

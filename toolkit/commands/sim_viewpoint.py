@@ -73,8 +73,6 @@ def configure(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     from pathlib import Path
 
-    from rich.console import Console
-
     from semgrasp.commands.arguments import backend_of, progress_bar
     from semgrasp.commands.sim_options import (
         calibration_options,
@@ -84,6 +82,7 @@ def run(args: argparse.Namespace) -> int:
     from semgrasp.core.errors import SemgraspError
     from semgrasp.core.image_io import write_image
     from semgrasp.core.records import device_facts, make_record, write_record
+    from semgrasp.core.terminal import SafeConsole
     from semgrasp.sim.viewpoint_trials import ViewpointSettings, run_viewpoint_trials
 
     shard, size = check_run_options(args)
@@ -140,7 +139,7 @@ def run(args: argparse.Namespace) -> int:
     write_record(out, make_record("sim.viewpoint", device=device_facts("cpu"), **record))
     low, high = record["success_rate_ci95"]
     steps = record["steps"]["mean"]
-    Console().print(
+    SafeConsole().print(
         f"viewpoint{f' (scenes {args.scenes})' if args.scenes else ''}: "
         f"{record['successes']}/{record['trials_scored']} "
         f"({100 * record['success_rate']:.1f} %, 95 % CI {100 * low:.1f}–{100 * high:.1f} %), "

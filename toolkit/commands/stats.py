@@ -25,13 +25,13 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from rich.console import Console
     from rich.table import Table
 
     from semgrasp.core.records import make_record, write_record
+    from semgrasp.core.terminal import SafeConsole
     from semgrasp.datasets.stats import dataset_stats, write_bar_chart, write_csv
 
-    console = Console(soft_wrap=True)
+    console = SafeConsole(soft_wrap=True)
     with console.status("counting…"):
         stats = dataset_stats(
             args.dataset,

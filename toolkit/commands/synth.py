@@ -168,8 +168,7 @@ def _run_benchmark(args: argparse.Namespace) -> int:
 
 
 def _print_summary(summary) -> None:
-    from rich.console import Console
-
+    from semgrasp.core.terminal import SafeConsole
     from semgrasp.sim.grasp_validation import MAX_LABELS_PER_OBJECT
 
     validated = (
@@ -178,7 +177,7 @@ def _print_summary(summary) -> None:
         if summary.validate_grasps
         else ""
     )
-    Console().print(
+    SafeConsole().print(
         f"{summary.scenes} scenes → {summary.images} images, {summary.instances} instances, "
         f"{summary.grasps} grasps{validated} in {summary.seconds:.1f} s"
         f"{f' ({summary.resumed} scenes kept from the interrupted run)' if summary.resumed else ''}"

@@ -15,9 +15,9 @@ def configure(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     import json
 
-    from rich.console import Console
     from rich.table import Table
 
+    from semgrasp.core.terminal import SafeConsole
     from semgrasp.models.pretrained import zoo_dir, zoo_entries
 
     entries = zoo_entries(args.zoo)
@@ -34,7 +34,7 @@ def run(args: argparse.Namespace) -> int:
     for e in entries:
         data = " v".join(str(v) for v in e.data.values())
         table.add_row(e.name, e.task, e.builder, f"{e.bytes / 1e6:.1f}", data, headline(e.records))
-    Console().print(table)
+    SafeConsole().print(table)
     return 0
 
 
