@@ -239,6 +239,25 @@ def report_json(board: Leaderboard, plots: list[Plot]) -> dict[str, Any]:
     }
 
 
+def _refuse_to_replace(folder: Path, owned: set[str], board: Leaderboard, figures) -> None:
+    """Refuse, before anything is written, a report whose files would replace one of yours
+    (there, and not listed by an earlier report's ledger)."""
+    from semgrasp.core.errors import SemgraspError
+
+    names = [f"plots/{plot.name}.png" for plot in figures]
+    for table in board.tables:
+        names += [f"{table.key}.csv"] * bool(table.rows)
+        names += [f"{table.key}_reference.csv"] * bool(table.references)
+    names += ["report.md", "report.html", "results.csv", "report.json"]
+    yours = [name for name in names if (folder / name).exists() and name not in owned]
+    if yours:
+        raise SemgraspError(
+            f"--out {folder}: the report would replace {', '.join(yours[:4])}"
+            f"{' …' if len(yours) > 4 else ''}, which semgrasp did not write; nothing was "
+            "written: choose another --out or move them away"
+        )
+
+
 def write_report(
     board: Leaderboard, out: str | Path, title: str = "semgrasp leaderboard", plots: bool = True
 ) -> dict[str, Path]:
@@ -253,6 +272,7 @@ def write_report(
     with output_folder(folder, among_others=True, what="the report folder"):
         written: dict[str, Path] = {}
         owned = owned_files(folder)
+        _refuse_to_replace(folder, owned, board, figures)
         for stale in sorted((folder / "plots").glob("[0-9][0-9]_*.png")):
             if f"plots/{stale.name}" in owned:  # a figure of an earlier report, not a file of yours
                 stale.unlink()

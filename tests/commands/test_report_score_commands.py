@@ -189,3 +189,14 @@ def test_report_replaces_its_own_figures_and_no_file_of_yours(tmp_path, capsys):
         "03_success_viewpoint.png",
         "09_my_figure.png",  # a file of yours: never deleted
     ]
+
+
+def test_report_refuses_to_replace_a_report_of_yours_and_writes_nothing(tmp_path, capsys):
+    out = tmp_path / "mine"
+    out.mkdir()
+    (out / "report.md").write_text("my own notes")
+    assert main(["report", str(RECORDS), "--out", str(out)]) == 1
+    error = capsys.readouterr().err
+    assert "would replace report.md" in error and "nothing was written" in error
+    assert sorted(p.name for p in out.iterdir()) == ["report.md"]
+    assert (out / "report.md").read_text() == "my own notes"

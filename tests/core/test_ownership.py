@@ -185,3 +185,16 @@ def test_a_second_conversion_into_a_busy_destination_is_refused(labelme_dataset,
     assert "being written by another semgrasp process" in capsys.readouterr().err
     assert not out.exists()
     assert main([*argv, "--quiet"]) == 0 and not lock_path(out).exists()
+
+
+def test_a_file_of_yours_in_a_resumed_folder_stays_yours(tmp_path):
+    out = tmp_path / "out"
+    with output_folder(out):
+        _write(out, "a.txt")
+    (out / "NOTES.txt").write_text("mine")  # added between the runs
+    with output_folder(out, resume=True):
+        _write(out, "b.txt")
+    assert "NOTES.txt" not in (out / LEDGER).read_text()
+    with pytest.raises(SemgraspError, match="NOTES.txt"):
+        clear_owned(out)  # refused, deleting nothing
+    assert sorted(p.name for p in out.iterdir()) == [LEDGER, "NOTES.txt", "a.txt", "b.txt"]

@@ -11,7 +11,9 @@ A command that writes a folder (``convert``, ``augment``, ``synth``, ``demo``) c
   a worker) is appended to the folder's ledger, ``.semgrasp-owned`` (one relative path a
   line), so even a run killed half-way leaves a record of its files;
 * when the command succeeds, the ledger is rewritten as the list of every file the folder
-  holds; when it fails in a folder it created and wrote nothing to, the folder is removed.
+  holds but those that were there, not semgrasp's, when it began (a resumed run keeps a file
+  of yours, and it stays yours); when it fails in a folder it created and wrote nothing to,
+  the folder is removed.
 
 A folder inside a claimed folder that holds a ledger of its own (a conversion the demo ran)
 is judged by its own ledger. Symbolic links are never followed when deleting.
@@ -166,15 +168,17 @@ def occupied(folder: Path) -> bool:
     return folder.is_dir() and any(entry.name != LEDGER for entry in os.scandir(folder))
 
 
-def _seal(folder: Path) -> None:
-    """Rewrite the ledger as every file the folder holds now (nested ledgers aside)."""
+def _seal(folder: Path, theirs: frozenset[Path] = frozenset()) -> None:
+    """Rewrite the ledger as every file the folder holds now (nested ledgers aside), but
+    `theirs`: files that were there, not semgrasp's, when the command began (a resumed run
+    keeps them, and they stay the user's)."""
     from semgrasp.core.atomic import atomic_write_bytes
 
     ours, foreign = survey(folder)
     nested = {path.parent for path in ours if path.name == LEDGER}
     files = [
         path
-        for path in ours + foreign
+        for path in ours + [path for path in foreign if path not in theirs]
         if not any(n == path.parent or n in path.parents for n in nested)
     ]
     listed = sorted(os.fsencode(p.relative_to(folder).as_posix()) for p in files)
@@ -224,6 +228,7 @@ def output_folder(
         new_ledger = not ledger.exists()
         if new_ledger:
             ledger.write_text(_HEADER, encoding="utf-8")
+        theirs = frozenset(survey(path)[1]) if resume else frozenset()
         real = os.path.realpath(path)
         previous = os.environ.get(_ACTIVE)
         os.environ[_ACTIVE] = os.pathsep.join([*_active(), real])
@@ -240,7 +245,7 @@ def output_folder(
             raise
         _restore(previous, real)
         if not among_others:
-            _seal(path)
+            _seal(path, theirs)
 
 
 def _restore(previous: str | None, root: str) -> None:
