@@ -13,7 +13,9 @@ figure would be too large to draw); labels longer than `MAX_LABEL` characters ar
 from __future__ import annotations
 
 import io
+from collections.abc import Callable
 from dataclasses import dataclass
+from functools import partial
 from typing import Any
 
 import numpy as np
@@ -171,7 +173,7 @@ def _confusion(matrix: list[Any], classes: int, source: str) -> np.ndarray:
     return np.array(counts, dtype=np.float64).reshape(side, side)
 
 
-def _class_figures(item: LoadedRecord, name: str) -> list[tuple[str, str, Any]]:
+def _class_figures(item: LoadedRecord, name: str) -> list[tuple[str, str, Callable[[], Any]]]:
     """The per-class IoU bars and the confusion matrix of an ``eval.seg`` record, titled with
     its row's `name`; none for more than `MAX_PLOT_CLASSES` classes."""
     from semgrasp.eval.segmentation_plot import confusion_figure
@@ -187,13 +189,14 @@ def _class_figures(item: LoadedRecord, name: str) -> list[tuple[str, str, Any]]:
     if classes:
         ious = [number(c.get("iou"), source, f"per_class.{k}.iou") for k, c in enumerate(classes)]
         title = f"per-class IoU: {name}"
-        figures.append((f"class_iou_{name}", title, class_iou_figure(names, ious, title)))
+        figures.append((f"class_iou_{name}", title, partial(class_iou_figure, names, ious, title)))
     if matrix:
         figures.append(
             (
                 f"confusion_{name}",
                 f"confusion matrix: {name}",
-                confusion_figure(
+                partial(
+                    confusion_figure,
                     _confusion(matrix, len(classes), source),
                     names or [str(k) for k in range(len(matrix))],
                     _clip(name),
@@ -203,9 +206,10 @@ def _class_figures(item: LoadedRecord, name: str) -> list[tuple[str, str, Any]]:
     return figures
 
 
-def report_figures(board: Leaderboard) -> list[tuple[str, str, Any]]:
-    """(name, title, matplotlib figure) of every figure the records allow, in a fixed order
-    (the caller closes them)."""
+def report_figures(board: Leaderboard) -> list[tuple[str, str, Callable[[], Any]]]:
+    """(name, title, draw) of every figure the records allow, in a fixed order: ``draw()``
+    makes the matplotlib figure (the caller closes it), so that only one is open at a time
+    however many records there are."""
     tables = {t.key: t for t in board.tables}
     names = {row["record"]: row["method"] for row in tables["segmentation"].rows}
     figures = [
@@ -224,7 +228,8 @@ def report_figures(board: Leaderboard) -> list[tuple[str, str, Any]]:
             (
                 "miou_vs_fps",
                 "segmentation: MIoU against network FPS (axes from 0)",
-                scatter_figure(
+                partial(
+                    scatter_figure,
                     [
                         (
                             "segmentation: MIoU vs speed",
@@ -232,7 +237,7 @@ def report_figures(board: Leaderboard) -> list[tuple[str, str, Any]]:
                             "MIoU %",
                             seg_points,
                         )
-                    ]
+                    ],
                 ),
             )
         )
@@ -277,7 +282,7 @@ def report_figures(board: Leaderboard) -> list[tuple[str, str, Any]]:
             (
                 "accuracy_vs_latency",
                 "grasping: accuracy against latency, one panel per protocol (axes from 0)",
-                scatter_figure(panels),
+                partial(scatter_figure, panels),
             )
         )
     for key in ("task_grasp", "viewpoint"):
@@ -289,13 +294,13 @@ def report_figures(board: Leaderboard) -> list[tuple[str, str, Any]]:
         ]
         if rows:
             title = f"{tables[key].title}: success with 95 % interval"
-            figures.append((f"success_{key}", title, intervals_figure(rows, title)))
+            figures.append((f"success_{key}", title, partial(intervals_figure, rows, title)))
     return figures
 
 
 def report_plots(board: Leaderboard) -> list[Plot]:
     """Every figure of `report_figures` as PNG, named ``NN_<name>``."""
     return [
-        Plot(f"{k + 1:02d}_{_slug(name)}", title, _png(figure))
-        for k, (name, title, figure) in enumerate(report_figures(board))
+        Plot(f"{k + 1:02d}_{_slug(name)}", title, _png(draw()))
+        for k, (name, title, draw) in enumerate(report_figures(board))
     ]

@@ -25,7 +25,16 @@ def test_auto_is_the_cores_capped_by_items_and_memory(
     memory = None if memory_gib is None else memory_gib * 2**30
     monkeypatch.setattr(parallel, "available_memory", lambda: memory)
     assert parallel.resolve_workers("auto", items) == expected
-    assert parallel.resolve_workers(3, items) == 3  # a number is taken as given
+    assert parallel.resolve_workers(3, items) == min(3, items)  # as given, not past the items
+
+
+def test_a_number_of_workers_is_capped_by_the_items_and_the_cores(monkeypatch):
+    """`--workers 10000` on 3 items started a process per worker."""
+    monkeypatch.setattr(parallel, "usable_cores", lambda: 2)
+    assert parallel.resolve_workers(10000, 3) == 3
+    assert parallel.resolve_workers(10000, 10**6) == 2 * parallel.OVERSUBSCRIPTION
+    assert parallel.resolve_workers(5, 10**6) == 5  # oversubscribed, as asked
+    assert parallel.resolve_workers(10000, 0) == 1
 
 
 def test_the_machine_reports_its_cores_and_memory():

@@ -200,7 +200,8 @@ def test_every_report_figure_reads(tmp_path):
         "success",
         "success",
     ]
-    for name, _, figure in figures:
+    for name, _, draw in figures:
+        figure = draw()
         assert_readable(figure, texts_in_panels=name.startswith(("class_iou", "confusion")))
         for axes in figure.axes:
             if axes.get_label() == "<colorbar>":
@@ -214,3 +215,24 @@ def test_every_report_figure_reads(tmp_path):
                 low, high = axes.get_ylim()
                 assert low <= 0 and 100 <= high < 110 and axes.get_xlim()[0] <= 0
         figure.clf()
+
+
+def test_the_report_draws_one_figure_at_a_time(monkeypatch):
+    """However many records, only the figure being saved is open (each is closed before the
+    next is drawn): memory does not grow with the records."""
+    import matplotlib.pyplot as plt
+
+    from semgrasp.eval import report_plots
+
+    board = build_leaderboard(*collect_records([RECORDS]))
+    plt.close("all")
+    open_counts = []
+    png = report_plots._png
+
+    def counting(figure):
+        open_counts.append(len(plt.get_fignums()))
+        return png(figure)
+
+    monkeypatch.setattr(report_plots, "_png", counting)
+    plots = report_plots.report_plots(board)
+    assert len(plots) == 6 and max(open_counts) == 1 and plt.get_fignums() == []

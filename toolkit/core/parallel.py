@@ -192,16 +192,24 @@ def fork_is_safe() -> bool:
     return threading.active_count() == 1 and "torch" not in sys.modules
 
 
+OVERSUBSCRIPTION = 4  # worker processes per usable core at most, whatever --workers asks
+
+
 def resolve_workers(
     workers: int | str, items: int, *, spawn: bool = False, backend: Backend = LOCAL
 ) -> int:
-    """The worker count for `items` items: `workers` as given, or for ``"auto"`` the usable
-    cores, capped so each worker gets at least `MIN_ITEMS_PER_WORKER` items and
-    `WORKER_MEMORY` bytes of the available memory; at least 1. ``auto`` stays in this process
-    (1) where forked workers are not safe (`fork_is_safe`; `spawn` workers always are). On
-    Ray, ``auto`` is the cluster's CPUs, capped by the items the same way."""
+    """The worker count for `items` items: `workers` as given — but never more than the
+    items, nor on this machine more than `OVERSUBSCRIPTION` workers per usable core (a
+    process each) — or for ``"auto"`` the usable cores, capped so each worker gets at least
+    `MIN_ITEMS_PER_WORKER` items and `WORKER_MEMORY` bytes of the available memory; at least
+    1. ``auto`` stays in this process (1) where forked workers are not safe (`fork_is_safe`;
+    `spawn` workers always are). On Ray, ``auto`` is the cluster's CPUs, capped by the items
+    the same way."""
     if workers != AUTO:
-        return max(1, int(workers))
+        count = min(int(workers), max(items, 1))
+        if backend.name != "ray":
+            count = min(count, OVERSUBSCRIPTION * usable_cores())
+        return max(1, count)
     if backend.name == "ray":
         from semgrasp.core.ray_backend import cluster_cpus
 
