@@ -169,6 +169,32 @@ def plan_grasp(
     return GraspPlan(np.array([surface[0], surface[1], tcp_z]), yaw, opening, surface)
 
 
+def judge_outcome(
+    lifted: list[int],
+    classes: list[str],
+    held_at_end: list[int],
+    target_class: str,
+    *,
+    held_after_close: list[int],
+    rose_with_lift: bool,
+    blocked: bool,
+) -> str:
+    """Step 6 of the module docstring: the outcome of an executed grasp from the objects
+    `lifted` at the end of the hold (their `classes`), those between the fingers then
+    (`held_at_end`) and after closing (`held_after_close`), whether anything rose with the
+    lift, and whether the approach was `blocked` (the hand stopped short or pushed an object
+    more than the collision tolerance)."""
+    if len(lifted) == 1 and classes[0] == target_class and lifted[0] in held_at_end:
+        return "success"
+    if lifted and (len(lifted) > 1 or classes[0] != target_class):
+        return "wrong_object"
+    if blocked:
+        return "collision"
+    if held_after_close or rose_with_lift or lifted:
+        return "slipped"
+    return "missed"
+
+
 def execute_plan(robot, plan: GraspPlan, target_class: str, settings: GraspSettings) -> dict:
     """Run `plan` with `robot` (an `EyeInHandRobot` with a loaded scene) and judge it; returns
     ``outcome`` (``success`` or a failure of the module docstring) and what it rests on."""
@@ -192,16 +218,15 @@ def execute_plan(robot, plan: GraspPlan, target_class: str, settings: GraspSetti
     rise = robot.object_poses()[:, 2, 3] - start_poses[:, 2, 3]
     lifted = [int(i) for i in np.flatnonzero(rise > settings.lift_threshold)]
     classes = [robot.objects[i].class_name for i in lifted]
-    if len(lifted) == 1 and classes[0] == target_class and lifted[0] in robot.held():
-        outcome = "success"
-    elif lifted and (len(lifted) > 1 or classes[0] != target_class):
-        outcome = "wrong_object"
-    elif shortfall > settings.collision_tolerance or pushed > settings.collision_tolerance:
-        outcome = "collision"
-    elif held or np.any(rose_with_lift > settings.lift_threshold) or lifted:
-        outcome = "slipped"
-    else:
-        outcome = "missed"
+    outcome = judge_outcome(
+        lifted,
+        classes,
+        robot.held(),
+        target_class,
+        held_after_close=held,
+        rose_with_lift=bool(np.any(rose_with_lift > settings.lift_threshold)),
+        blocked=max(shortfall, pushed) > settings.collision_tolerance,
+    )
     return {
         "outcome": outcome,
         "lifted": lifted,

@@ -84,16 +84,41 @@ def test_no_detections_scores_zero_and_bad_class_ids_are_refused():
         metric.update(1, *GT[1][:1], np.ones(1), np.array([0]), *GT[1])
 
 
-def test_max_detections_apply_per_image_and_class_as_in_cocoeval():
-    """One image, one pen box; 100 cup detections scored 0.9 elsewhere (cups exist in another
-    image) and the exact pen box at 0.5: COCOeval's maxDets=100 is per image and category, so
-    pen AP is 1.0. Checked against pycocotools directly."""
+def _cocoeval(images, truths, detections):
+    """pycocotools' (mAP, mAP@.5) for `truths` and `detections` ([(image, class, box, score)])."""
     import contextlib
     import io
 
     from pycocotools.coco import COCO
     from pycocotools.cocoeval import COCOeval
 
+    truth = COCO()
+    truth.dataset = {
+        "images": [{"id": i} for i in range(images)],
+        "annotations": [
+            {"id": k + 1, "image_id": i, "category_id": c, "bbox": list(b), "area": 100.0,
+             "iscrowd": 0}
+            for k, (i, c, b) in enumerate(truths)
+        ],
+        "categories": [{"id": 1, "name": "cup"}, {"id": 2, "name": "pen"}],
+    }  # fmt: skip
+    results = [
+        {"image_id": i, "category_id": int(c), "bbox": list(b), "score": float(s)}
+        for i, c, b, s in detections
+    ]
+    with contextlib.redirect_stdout(io.StringIO()):
+        truth.createIndex()
+        evaluation = COCOeval(truth, truth.loadRes(results), iouType="bbox")
+        evaluation.evaluate()
+        evaluation.accumulate()
+        evaluation.summarize()
+    return evaluation.stats[0], evaluation.stats[1]
+
+
+def test_max_detections_apply_per_image_and_class_as_in_cocoeval():
+    """One image, one pen box; 100 cup detections scored 0.9 elsewhere (cups exist in another
+    image) and the exact pen box at 0.5: COCOeval's maxDets=100 is per image and category, so
+    pen AP is 1.0. Checked against pycocotools directly."""
     rng = np.random.default_rng(0)
     cup_boxes = np.column_stack([rng.uniform(100, 300, (100, 2)), np.full((100, 2), 10.0)])
     pen = np.array([[10.0, 10.0, 20.0, 5.0]])
@@ -106,30 +131,34 @@ def test_max_detections_apply_per_image_and_class_as_in_cocoeval():
     metric.update(1, cup, np.ones(1), np.array([1]), cup, np.array([1]))
     ours = metric.coco_scores()
     assert ours["ap50_per_class"]["pen"] == pytest.approx(1.0)
+    detections = [(0, c, b.tolist(), s) for b, s, c in zip(boxes, scores, labels, strict=True)]
+    detections.append((1, 1, cup[0].tolist(), 1.0))
+    truths = [(0, 2, pen[0].tolist()), (1, 1, cup[0].tolist())]
+    assert (ours["map"], ours["map50"]) == pytest.approx(_cocoeval(2, truths, detections))
 
-    truth = COCO()
-    truth.dataset = {
-        "images": [{"id": 0}, {"id": 1}],
-        "annotations": [
-            {"id": 1, "image_id": 0, "category_id": 2, "bbox": pen[0].tolist(), "area": 100.0,
-             "iscrowd": 0},
-            {"id": 2, "image_id": 1, "category_id": 1, "bbox": cup[0].tolist(), "area": 100.0,
-             "iscrowd": 0},
-        ],
-        "categories": [{"id": 1, "name": "cup"}, {"id": 2, "name": "pen"}],
-    }  # fmt: skip
-    results = [
-        {"image_id": 0, "category_id": int(c), "bbox": b.tolist(), "score": float(s)}
-        for b, s, c in zip(boxes, scores, labels, strict=True)
-    ] + [{"image_id": 1, "category_id": 1, "bbox": cup[0].tolist(), "score": 1.0}]
-    with contextlib.redirect_stdout(io.StringIO()):
-        truth.createIndex()
-        evaluation = COCOeval(truth, truth.loadRes(results), iouType="bbox")
-        evaluation.evaluate()
-        evaluation.accumulate()
-        evaluation.summarize()
-    assert ours["map"] == pytest.approx(evaluation.stats[0])
-    assert ours["map50"] == pytest.approx(evaluation.stats[1])
+
+def test_the_101st_detection_of_a_class_in_an_image_is_not_scored_as_in_cocoeval():
+    """100 pen detections scored 0.9 that hit nothing, then the exact pen box at 0.5: it is
+    the 101st of its class in its image, past COCOeval's maxDets=100, so pen AP is 0 and the
+    counts at the score threshold do not see it either (a cap of ``rank <= 100`` would count
+    it a true positive)."""
+    rng = np.random.default_rng(1)
+    misses = np.column_stack([rng.uniform(100, 300, (100, 2)), np.full((100, 2), 10.0)])
+    pen = np.array([[10.0, 10.0, 20.0, 5.0]])
+    cup = np.array([[50.0, 50.0, 10.0, 10.0]])
+    metric = DetectionMetric(2, CLASSES)
+    boxes = np.concatenate([misses, pen])
+    scores = np.concatenate([np.full(100, 0.9), [0.5]])
+    metric.update(0, boxes, scores, np.full(101, 2), pen, np.array([2]))
+    metric.update(1, cup, np.ones(1), np.array([1]), cup, np.array([1]))
+    ours = metric.coco_scores()
+    assert ours["ap50_per_class"]["pen"] == pytest.approx(0.0)
+    counts = metric.threshold_counts()
+    assert (counts["tp"], counts["omissions"], counts["objects"]) == (1, 1, 2)  # the cup only
+    detections = [(0, 2, b.tolist(), s) for b, s in zip(boxes, scores, strict=True)]
+    detections.append((1, 1, cup[0].tolist(), 1.0))
+    truths = [(0, 2, pen[0].tolist()), (1, 1, cup[0].tolist())]
+    assert (ours["map"], ours["map50"]) == pytest.approx(_cocoeval(2, truths, detections))
 
 
 def test_merge_takes_the_other_metrics_images_and_reset_forgets():

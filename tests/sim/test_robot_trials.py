@@ -17,6 +17,7 @@ from semgrasp.sim.grasp_trials import (
     draw_target,
     execute_plan,
     grasp_trial,
+    judge_outcome,
     plan_grasp,
 )
 from semgrasp.sim.robot import DEFAULT_MOUNT, EyeInHandRobot, home_pose, tool_pose
@@ -320,3 +321,36 @@ def test_pipeline_methods_grasp_through_the_robot(robot, variant):
     assert plan is not None and plan.position[:2] == pytest.approx([0.0, 0.0], abs=0.06)
     outcome = execute_plan(robot, plan, "small_box", GraspSettings(hold_time=0.5))
     assert outcome["outcome"] in ("success", *FAILURES)
+
+
+@pytest.mark.parametrize(
+    ("lifted", "classes", "held_at_end", "expected"),
+    [
+        ([3], ["cup"], [3], "success"),
+        ([3, 5], ["cup", "cup"], [3, 5], "wrong_object"),  # two lifted, even of the target class
+        ([3, 5], ["cup", "pen"], [3], "wrong_object"),
+        ([4], ["pen"], [4], "wrong_object"),
+        ([3], ["cup"], [], "slipped"),  # risen but not between the fingers at the end: not held
+    ],
+)
+def test_success_is_one_object_of_the_target_class_lifted_and_held(
+    lifted, classes, held_at_end, expected
+):
+    outcome = judge_outcome(
+        lifted,
+        classes,
+        held_at_end,
+        "cup",
+        held_after_close=[3],
+        rose_with_lift=True,
+        blocked=False,
+    )
+    assert outcome == expected
+
+
+def test_a_blocked_approach_is_a_collision_and_nothing_held_is_a_miss():
+    args = {"held_after_close": [], "rose_with_lift": False}
+    assert judge_outcome([], [], [], "cup", blocked=True, **args) == "collision"
+    assert judge_outcome([], [], [], "cup", blocked=False, **args) == "missed"
+    assert judge_outcome([], [], [], "cup", blocked=False, held_after_close=[2],
+                         rose_with_lift=False) == "slipped"  # fmt: skip
