@@ -216,3 +216,25 @@ def test_tensorboard_without_its_package_says_what_to_install(
             "pip install 'semgrasp[tensorboard]'",
         )
     assert not runs.exists() or not any(runs.iterdir())
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["synth", "OUT", "--seed", "-1"],
+        ["split", "DATA", "--seed", "-1"],
+        ["convert", "--from", "labelme", "--to", "voc", "SRC", "OUT", "--seed", "-1"],
+        ["sim", "grasp", "--seed", "-1", "--out", "OUT"],
+        ["sim", "viewpoint", "--seed", "x", "--out", "OUT"],
+        ["demo", "--seed", str(2**63), "--out", "OUT"],
+    ],
+)
+def test_a_seed_no_generator_takes_is_refused_before_any_work(tmp_path, capsys, argv):
+    """numpy's generators take no negative seed: `convert --seed -1` used to fail in its last
+    step, after converting every item."""
+    argv = [str(tmp_path / a) if a in ("OUT", "SRC", "DATA") else a for a in argv]
+    with pytest.raises(SystemExit) as stop:
+        main(argv)
+    assert stop.value.code == 2
+    assert "argument --seed: expected a whole number from 0 to 2**63 - 1" in capsys.readouterr().err
+    assert list(tmp_path.iterdir()) == []

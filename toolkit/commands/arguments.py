@@ -71,6 +71,23 @@ def worker_count(text: str) -> int | str:
     return value
 
 
+MAX_SEED = 2**63 - 1
+
+
+def seed_value(text: str) -> int:
+    """``--seed``: a whole number from 0 to 2⁶³ − 1 (numpy's generators take no negative
+    seed: refused here, before any work, not in the middle of a run)."""
+    try:
+        value = int(text)
+    except ValueError:
+        value = -1
+    if not 0 <= value <= MAX_SEED:
+        raise argparse.ArgumentTypeError(
+            f"expected a whole number from 0 to 2**63 - 1, got {text!r}"
+        )
+    return value
+
+
 def add_backend_arguments(parser: argparse.ArgumentParser) -> None:
     """``--backend local|ray`` and ``--address``: where the workers run (docs/cluster.md);
     read them with `backend_of`."""

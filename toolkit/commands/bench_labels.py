@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import argparse
 
+from semgrasp.commands.arguments import seed_value
 from semgrasp.commands.sim_options import add_perturb_option
 
 
@@ -22,7 +23,9 @@ def configure(parser: argparse.ArgumentParser) -> None:
         "--sample", type=int, default=500, help="kept labels executed again (default 500)"
     )
     add_perturb_option(parser, default=1e-6, what="for the second execution (default 1e-6)")
-    parser.add_argument("--seed", type=int, default=0, help="draws the sample and the nudges")
+    parser.add_argument(
+        "--seed", type=seed_value, default=0, help="draws the sample and the nudges"
+    )
     parser.add_argument(
         "--out",
         metavar="PATH",

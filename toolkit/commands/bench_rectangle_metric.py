@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import argparse
 
+from semgrasp.commands.arguments import seed_value
+
 
 def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--images", type=int, default=10_000, help="synthetic images (10000)")
@@ -16,7 +18,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
         help="images timed with the (slow) rasterising IoU (100)",
     )
     parser.add_argument("--repeats", type=int, default=3, help="timed runs; the median is kept")
-    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--seed", type=seed_value, default=0)
     parser.add_argument(
         "--out",
         default="runs/bench/rectangle-metric.json",

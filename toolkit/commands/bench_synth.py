@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import argparse
 
+from semgrasp.commands.arguments import seed_value
+
 
 def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--scenes", type=int, default=24, help="scenes per run (default 24)")
@@ -18,7 +20,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--workers", type=int, nargs="+", default=[1, 2], help="worker counts to run (default 1 2)"
     )
-    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--seed", type=seed_value, default=0)
     parser.add_argument(
         "--out",
         metavar="PATH",

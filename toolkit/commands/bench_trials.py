@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from semgrasp.commands.arguments import add_backend_arguments
+from semgrasp.commands.arguments import add_backend_arguments, seed_value
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
@@ -19,7 +19,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
         "--workers", type=int, nargs="+", default=[1, 2], help="worker counts (default 1 2)"
     )
     parser.add_argument("--size", default="160x120", help="camera image WxH (default 160x120)")
-    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--seed", type=seed_value, default=0)
     parser.add_argument(
         "--scenes",
         default=None,

@@ -6,7 +6,7 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from semgrasp.commands.arguments import add_backend_arguments, backend_of, worker_count
+from semgrasp.commands.arguments import add_backend_arguments, backend_of, seed_value, worker_count
 from semgrasp.core.errors import SemgraspError
 
 # Dedicated flags → (side, option name): passed to the reader ("read") or writer ("write")
@@ -86,7 +86,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
         help="LabelMe: shapes with this label are negative grasps (repeatable)",
     )
     parser.add_argument("--val-fraction", type=float, help="VOC: share of images in val.txt")
-    parser.add_argument("--seed", type=int, help="VOC: seed of the train/val split")
+    parser.add_argument("--seed", type=seed_value, help="VOC: seed of the train/val split")
     parser.add_argument(
         "--viz", action="store_true", default=None, help="VOC: also write overlay images"
     )

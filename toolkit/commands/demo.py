@@ -6,6 +6,8 @@ import argparse
 import shlex
 from pathlib import Path
 
+from semgrasp.commands.arguments import seed_value
+
 
 def configure(parser: argparse.ArgumentParser) -> None:
     from semgrasp.demo import PROFILES
@@ -17,7 +19,9 @@ def configure(parser: argparse.ArgumentParser) -> None:
         default="default",
         help="sizes: default (the demo, minutes on a laptop CPU) or tiny (seconds, for tests)",
     )
-    parser.add_argument("--seed", type=int, default=0, help="seed of the data and the trials")
+    parser.add_argument(
+        "--seed", type=seed_value, default=0, help="seed of the data and the trials"
+    )
     parser.add_argument(
         "--overwrite", action="store_true", help="replace an earlier demo's --out folder"
     )

@@ -6,6 +6,8 @@ import argparse
 import re
 from pathlib import Path
 
+from semgrasp.commands.arguments import seed_value
+
 
 def configure(parser: argparse.ArgumentParser) -> None:
     from semgrasp.commands.arguments import add_device_argument
@@ -27,7 +29,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("--folds", type=int, default=5, help="folds for image / object (5)")
     parser.add_argument("--split-file", help="use the folds of this semgrasp split file")
-    parser.add_argument("--seed", type=int, default=0, help="seed of the split (0)")
+    parser.add_argument("--seed", type=seed_value, default=0, help="seed of the split (0)")
     parser.add_argument("--top-k", type=int, default=1, help="predictions tried per image (1)")
     parser.add_argument(
         "--legacy-gt-crop",

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import argparse
 
+from semgrasp.commands.arguments import seed_value
+
 
 def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--views", type=int, default=15, help="board views (default 15)")
@@ -11,7 +13,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
         "--noise", type=float, default=0.2, metavar="PX", help="corner noise, pixels (default 0.2)"
     )
     parser.add_argument("--size", default="320x240", help="camera image WxH (default 320x240)")
-    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--seed", type=seed_value, default=0)
     parser.add_argument(
         "--out", default="runs/sim/hand_eye.json", metavar="PATH", help="the JSON record"
     )

@@ -4,14 +4,17 @@ from __future__ import annotations
 
 import argparse
 
-from semgrasp.commands.arguments import add_backend_arguments
+from semgrasp.commands.arguments import add_backend_arguments, seed_value
 
 
 def add_run_options(parser: argparse.ArgumentParser, *, trials: int, out: str) -> None:
     """Trials, seed, workers, shard, image size, catalogue, hand-eye calibration, output."""
     parser.add_argument("--trials", type=int, default=trials, help=f"trials (default {trials})")
     parser.add_argument(
-        "--seed", type=int, default=0, help="trial k draws from seed (S, k): same S, same trials"
+        "--seed",
+        type=seed_value,
+        default=0,
+        help="trial k draws from seed (S, k): same S, same trials",
     )
     parser.add_argument(
         "--workers", type=int, default=1, help="processes (spawned), each with its own renderer"

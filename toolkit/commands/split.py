@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import argparse
 
+from semgrasp.commands.arguments import seed_value
+
 
 def configure(parser: argparse.ArgumentParser) -> None:
     parser.description = (
@@ -16,7 +18,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--kind", choices=("image", "object", "kfold"), default="image")
     parser.add_argument("--folds", type=int, default=5, help="k for --kind kfold (5)")
     parser.add_argument("--val-fraction", type=float, default=0.1, help="(0.1)")
-    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--seed", type=seed_value, default=0)
     parser.add_argument(
         "--object-ids",
         metavar="FILE",

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 
-from semgrasp.commands.arguments import add_backend_arguments, backend_of, worker_count
+from semgrasp.commands.arguments import add_backend_arguments, backend_of, seed_value, worker_count
 
 PRESET_NAMES = ("dense", "stacked", "discrete", "demo")  # sim.synth.PRESETS, not imported here
 
@@ -48,7 +48,9 @@ def configure(parser: argparse.ArgumentParser) -> None:
         metavar="N or MIN-MAX",
         help="objects dropped per scene, e.g. 3 or 2-4 (default: the preset's range)",
     )
-    parser.add_argument("--seed", type=int, default=0, help="the same seed gives the same bytes")
+    parser.add_argument(
+        "--seed", type=seed_value, default=0, help="the same seed gives the same bytes"
+    )
     parser.add_argument(
         "--size", default=None, help="image size WxH (default: the preset's, 640x480 or 160x120)"
     )
