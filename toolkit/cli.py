@@ -184,15 +184,49 @@ def _notes(name: str) -> Iterator[None]:
         yield
 
 
+class Terminated(KeyboardInterrupt):
+    """SIGTERM or SIGHUP reached the command: it stops as on Ctrl-C (its workers taken down,
+    what it finished kept for ``--resume``), and exits 128 + the signal's number."""
+
+    def __init__(self, number: int) -> None:
+        super().__init__(number)
+        self.number = number
+
+
+def _terminate(number: int, frame) -> None:
+    raise Terminated(number)
+
+
+@contextlib.contextmanager
+def _stopped_by_signals() -> Iterator[None]:
+    """SIGTERM and SIGHUP raise `Terminated` while the block runs (in the main thread only:
+    elsewhere signals cannot be handled)."""
+    import signal
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    numbers = (signal.SIGTERM, signal.SIGHUP)
+    before = [signal.signal(number, _terminate) for number in numbers]
+    try:
+        yield
+    finally:
+        for number, handler in zip(numbers, before, strict=True):
+            signal.signal(number, handler)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command of `argv` (default ``sys.argv[1:]``); returns its exit status. What
-    it prints is `semgrasp.core.terminal.shown`: text from data cannot act on the terminal."""
+    it prints is `semgrasp.core.terminal.shown`: text from data cannot act on the terminal.
+    SIGTERM and SIGHUP stop it as Ctrl-C does, its worker processes with it."""
     from semgrasp.core.terminal import TerminalStream
 
     streams = sys.stdout, sys.stderr
     sys.stdout, sys.stderr = TerminalStream(sys.stdout), TerminalStream(sys.stderr)
     try:
-        return _main(list(sys.argv[1:] if argv is None else argv))
+        with _stopped_by_signals():
+            return _main(list(sys.argv[1:] if argv is None else argv))
     finally:
         sys.stdout, sys.stderr = streams
 
@@ -219,6 +253,9 @@ def _main(argv: list[str]) -> int:
     except SemgraspError as error:
         print(f"semgrasp {command.name}: error: {error}", file=sys.stderr)
         return 1
+    except Terminated as stop:
+        print(f"semgrasp {command.name}: terminated (signal {stop.number})", file=sys.stderr)
+        return 128 + stop.number
     except KeyboardInterrupt:
         print(f"semgrasp {command.name}: interrupted", file=sys.stderr)
         return 130

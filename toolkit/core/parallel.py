@@ -11,6 +11,7 @@ settings) go in `state`, which every worker receives once; the function reads it
 
 from __future__ import annotations
 
+import contextlib
 import multiprocessing
 import os
 import sys
@@ -42,6 +43,25 @@ def initialise_worker(state: dict[str, Any], workers: int = 1) -> None:
     _STATE.clear()
     _STATE.update(state)
     _share_cores(workers)
+
+
+def _initialise_pool_worker(state: dict[str, Any], workers: int) -> None:
+    """`initialise_worker` in a worker process of a pool, which must not outlive the command:
+    SIGTERM and SIGHUP end it at once (a forked worker inherits the command's handlers, which
+    turn them into an exception it would report as a result), and on Linux the death of its
+    parent, however it died, sends it SIGTERM."""
+    import signal
+
+    for number in (signal.SIGTERM, signal.SIGHUP):
+        signal.signal(number, signal.SIG_DFL)
+    if sys.platform.startswith("linux"):
+        import ctypes
+
+        with contextlib.suppress(OSError, AttributeError):
+            ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
+        if os.getppid() == 1:  # the parent died before the request: nobody will end us
+            os._exit(1)
+    initialise_worker(state, workers)
 
 
 def _share_cores(workers: int) -> None:
@@ -123,7 +143,7 @@ class _PoolResults:
         self._pool = ProcessPoolExecutor(
             workers,
             mp_context=_context(spawn),
-            initializer=initialise_worker,
+            initializer=_initialise_pool_worker,
             initargs=(state, workers),
         )
         chunk = max(1, min(8, len(items) // (workers * 8)))
