@@ -45,11 +45,11 @@ def initialise_worker(state: dict[str, Any], workers: int = 1) -> None:
     _share_cores(workers)
 
 
-def _initialise_pool_worker(state: dict[str, Any], workers: int) -> None:
+def _initialise_pool_worker(state: dict[str, Any], workers: int, parent: int) -> None:
     """`initialise_worker` in a worker process of a pool, which must not outlive the command:
     SIGTERM and SIGHUP end it at once (a forked worker inherits the command's handlers, which
     turn them into an exception it would report as a result), and on Linux the death of its
-    parent, however it died, sends it SIGTERM."""
+    parent (process `parent`), however it died, sends it SIGTERM."""
     import signal
 
     for number in (signal.SIGTERM, signal.SIGHUP):
@@ -59,7 +59,7 @@ def _initialise_pool_worker(state: dict[str, Any], workers: int) -> None:
 
         with contextlib.suppress(OSError, AttributeError):
             ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
-        if os.getppid() == 1:  # the parent died before the request: nobody will end us
+        if os.getppid() != parent:  # the parent died before the request: nobody will end us
             os._exit(1)
     initialise_worker(state, workers)
 
@@ -144,7 +144,7 @@ class _PoolResults:
             workers,
             mp_context=_context(spawn),
             initializer=_initialise_pool_worker,
-            initargs=(state, workers),
+            initargs=(state, workers, os.getpid()),
         )
         chunk = max(1, min(8, len(items) // (workers * 8)))
         self._results = self._pool.map(function, items, chunksize=chunk)
