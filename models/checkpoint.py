@@ -72,12 +72,36 @@ def save_checkpoint(path: str | os.PathLike[str], **fields: Any) -> Path:
     return target
 
 
+def load_weights_only(path: Path, map_location: Any = "cpu", what: str = "checkpoint") -> Any:
+    """``torch.load(path, weights_only=True)``; a file that cannot be read that way is a
+    one-line DataError naming why (never torch's advice to load it unsafely)."""
+    import re
+
+    import torch
+
+    try:
+        return torch.load(path, map_location=map_location, weights_only=True)
+    except FileNotFoundError:
+        raise DataError(path, None, f"{what} file not found") from None
+    except Exception as error:  # noqa: BLE001 - truncated, foreign or unsafe pickles all land here
+        text = str(error)
+        if "weights_only" in text or "Weights only load failed" in text:
+            found = re.search(r"Unsupported \w+: (?:GLOBAL )?\S+", text)
+            detail = f" ({found.group().strip()})" if found else ""
+            reason = (
+                f"it holds more than tensors and plain values{detail}; refused: semgrasp "
+                "never unpickles code"
+            )
+        else:
+            reason = (text.strip().splitlines() or [type(error).__name__])[0][:200]
+        raise DataError(path, None, f"not a readable weights-only {what}: {reason}") from None
+
+
 def load_checkpoint(path: str | os.PathLike[str], map_location: Any = "cpu") -> dict[str, Any]:
     """Read a checkpoint with ``weights_only=True``; a foreign, broken or changed file (its
     checksum differs) or one naming an unknown model builder is a DataError.
     ``zoo:NAME`` reads the zoo's model after checking its sha256 (`semgrasp.models.pretrained`).
     """
-    import torch
 
     from semgrasp.models import list_models
     from semgrasp.models.pretrained import resolve_checkpoint
@@ -85,10 +109,7 @@ def load_checkpoint(path: str | os.PathLike[str], map_location: Any = "cpu") -> 
     path = resolve_checkpoint(path)
     if not path.is_file():
         raise DataError(path, None, "checkpoint file not found")
-    try:
-        payload = torch.load(path, map_location=map_location, weights_only=True)
-    except Exception as error:  # noqa: BLE001 - truncated, foreign or unsafe pickles all land here
-        raise DataError(path, None, f"not a readable weights-only checkpoint ({error})") from error
+    payload = load_weights_only(path, map_location)
     if not isinstance(payload, dict) or payload.get("format") != FORMAT:
         raise DataError(path, "format", f"not a semgrasp checkpoint (expected format {FORMAT!r})")
     if payload.get("version") != VERSION:

@@ -25,13 +25,10 @@ def load_backbone_state(
     module: nn.Module, path: str | os.PathLike[str], ignore_prefixes: tuple[str, ...]
 ) -> None:
     """Load a state dict file into `module`; every key except the classifier's must match."""
+    from semgrasp.models.checkpoint import load_weights_only
+
     path = Path(path)
-    try:
-        state = torch.load(path, map_location="cpu", weights_only=True)
-    except FileNotFoundError as error:
-        raise DataError(path, None, "backbone weights file not found") from error
-    except Exception as error:  # noqa: BLE001 - any unpickling failure is a bad file
-        raise DataError(path, None, f"not a weights-only state dict ({error})") from error
+    state = load_weights_only(path, what="backbone state dict")
     if isinstance(state, dict) and "state_dict" in state and isinstance(state["state_dict"], dict):
         state = state["state_dict"]
     if not isinstance(state, dict):

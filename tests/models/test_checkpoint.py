@@ -53,13 +53,18 @@ def test_foreign_and_unsafe_files_are_refused(tmp_path):
     unsafe = tmp_path / "unsafe.pt"
     with open(unsafe, "wb") as handle:
         pickle.dump({"format": "semgrasp.checkpoint", "payload": Path("x")}, handle, protocol=2)
-    with pytest.raises(DataError, match="weights-only"):
+    with pytest.raises(DataError, match="weights-only") as refused:
         load_checkpoint(unsafe)
+    # one line, what it held, and never torch's advice to load it with weights_only=False
+    message = str(refused.value)
+    assert "\n" not in message and "never unpickles code" in message
+    assert "Unsupported global" in message and "weights_only=False" not in message
     torn = tmp_path / "torn.pt"
     save_checkpoint(torn, builder="improved_deeplabv3plus", state_dict={})
     torn.write_bytes(torn.read_bytes()[:50])
-    with pytest.raises(DataError):
+    with pytest.raises(DataError) as broken:
         load_checkpoint(torn)
+    assert "\n" not in str(broken.value)
 
 
 def test_a_state_dict_of_another_model_is_a_data_error(tmp_path):
