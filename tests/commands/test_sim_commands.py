@@ -44,6 +44,20 @@ def test_sim_grasp_bad_arguments_are_clear_errors(
         ("[1, 2]", "not a semgrasp record (no 'kind')"),
         ('{"kind": "sim.grasp"}', "trials: missing: not a sim trial record"),
         (
+            '{"kind": "sim.grasp", "shard": "9/2", "trials": []}',
+            "shard: '9/2' is not i/n with 0 <= i < n",
+        ),
+        ('{"kind": "sim.grasp", "trials": "abc"}', "trials: not a list of trials"),
+        (
+            '{"kind": "sim.grasp", "trials": [{"success": true}]}',
+            "trials[0].index: missing or not a whole number",
+        ),
+        (
+            '{"kind": "sim.grasp", "shard": "1/2", "trials_requested": 4, '
+            '"trials": [{"index": 2}]}',
+            "trials[0].index: trial 2 is not one of shard 1/2 of 4 trials",
+        ),
+        (
             "[" * 100_000 + "]" * 100_000,
             "nested too deeply (more than 64 levels of arrays / objects)",
         ),
