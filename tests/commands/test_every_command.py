@@ -11,6 +11,7 @@ import importlib
 import pytest
 
 from semgrasp.cli import COMMANDS, main
+from semgrasp.commands.arguments import seed_value
 
 # Commands whose only required argument is an output folder: given a new path they do their
 # job (synth generates a dataset), which is right, not a mistake.
@@ -113,7 +114,7 @@ INT_OPTIONS = [
     (c, a.option_strings[0])
     for c in COMMANDS
     for a in _parser(c)._actions
-    if a.option_strings and a.type is int
+    if a.option_strings and a.type in (int, seed_value)
 ]
 
 
@@ -124,4 +125,5 @@ def test_a_malformed_number(command, option, tmp_path, capsys, monkeypatch):
     monkeypatch.chdir(tmp_path)
     argv = _required(command, str(tmp_path / "nope")) or command.name.split()
     err = _run_cleanly([*argv, option, "twelve"], capsys, tmp_path)
-    assert f"argument {option}" in err and "invalid int value" in err
+    assert f"argument {option}" in err
+    assert "invalid int value" in err or "expected a whole number from 0" in err
