@@ -157,6 +157,21 @@ def _write_dataset(folder, count: int) -> None:
         )
 
 
+def _wait_for_the_lock(folder: Path, seconds: float = 10.0) -> None:
+    """Until no process holds `folder`'s lock (a killed process group's last members release
+    it as the kernel tears them down, after the main process is reaped)."""
+    from semgrasp.core.locks import FolderBusy, folder_lock
+
+    deadline = time.monotonic() + seconds
+    while True:
+        try:
+            with folder_lock(folder):
+                return
+        except FolderBusy:
+            assert time.monotonic() < deadline, f"{folder} stayed locked"
+            time.sleep(0.01)
+
+
 @pytest.mark.parametrize(
     ("to", "then"), [("voc", "resume"), ("coco", "resume"), ("voc", "overwrite")]
 )
@@ -193,6 +208,7 @@ def test_kill_mid_run_then_resume_equals_an_uninterrupted_run(labelme_folder, tm
         time.sleep(0.002)
     os.killpg(process.pid, signal.SIGKILL)
     process.wait()
+    _wait_for_the_lock(out)  # the killed workers may still be exiting, holding the folder's lock
     done = len(journal_parts(parts))
     assert 10 <= done < 120, f"the kill came too late to test resuming ({done} done)"
     assert not (out / ("annotations.json" if to == "coco" else "class_names.txt")).exists()
