@@ -35,9 +35,9 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
-from semgrasp.core.atomic import atomic_write_json, remove_stale_temporaries
+from semgrasp.core.atomic import atomic_write_json
 from semgrasp.core.errors import DataError, SemgraspError, printable
-from semgrasp.core.ownership import occupied, output_folder
+from semgrasp.core.ownership import output_folder
 from semgrasp.core.parallel import (
     LOCAL,
     Backend,
@@ -186,36 +186,19 @@ def _job(
 
 
 def _prepare_dest(dest: Path, job: dict[str, Any], *, resume: bool, held: set[str]) -> dict:
-    """Start the journal of `dest` (claimed by `output_folder`: empty, or cleared of what
-    semgrasp wrote) or, with `resume`, read it; returns the parts already done
-    ({stem: (item, part)}) and adds the contents their samples held to `held`."""
-    journal = dest / JOURNAL
+    """Start the journal of `dest` or, with `resume`, read it (`semgrasp.core.journal`);
+    returns the parts already done ({stem: (item, part)}) and adds the contents their samples
+    held to `held`."""
+    from semgrasp.core.journal import open_journal
+
     done: dict[str, tuple[str, dict[str, Any]]] = {}
-    if resume and occupied(dest):
-        job_file = journal / "job.json"
-        if not job_file.is_file():
-            raise SemgraspError(
-                f"{dest} holds no interrupted conversion to resume (no {JOURNAL}/job.json; it "
-                "finished or was not made by semgrasp convert); use --overwrite to replace it"
-            )
-        previous = json.loads(job_file.read_text(encoding="utf-8"))
-        changed = sorted(key for key in job if previous.get(key) != job[key])
-        if changed:
-            raise SemgraspError(
-                f"cannot resume {dest}: the interrupted run differs in {', '.join(changed)}; "
-                "use the same arguments, or --overwrite to start again"
-            )
-        remove_stale_temporaries(dest)
-        for part_file in sorted((journal / "parts").glob("*.json")):
-            try:
-                record = json.loads(part_file.read_text(encoding="utf-8"))
-                done[part_file.stem] = (record["item"], record["part"])
-                held.update(record.get("contents", CONTENTS))
-            except (OSError, ValueError, KeyError):
-                part_file.unlink()  # unreadable: that sample is converted again
-        return done
-    (journal / "parts").mkdir(parents=True, exist_ok=True)
-    atomic_write_json(journal / "job.json", job)
+    records = open_journal(dest, JOURNAL, job, resume=resume, what="conversion", command="convert")
+    for stem, record in records.items():
+        try:
+            done[stem] = (record["item"], record["part"])
+            held.update(record.get("contents", CONTENTS))
+        except (KeyError, TypeError):
+            (dest / JOURNAL / "parts" / f"{stem}.json").unlink()  # that sample is converted again
     return done
 
 

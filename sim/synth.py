@@ -413,39 +413,24 @@ def generate(
         )
 
 
-def _journal(out: Path, job: dict[str, Any], resume: bool) -> dict[int, list]:
-    """Start `out`'s journal with `job` (the run's arguments as JSON) or, with `resume`, read
-    it: the parts of the scenes done, by scene index."""
-    from semgrasp.core.atomic import remove_stale_temporaries
-    from semgrasp.core.errors import SemgraspError
-    from semgrasp.core.ownership import occupied
+def _job(spec: Preset, indices: list[int], **arguments: Any) -> dict[str, Any]:
+    """A run's arguments as the JSON its journal keeps (a resume must match them)."""
+    return json.loads(
+        json.dumps({"preset": asdict(spec), "scenes": indices, **arguments}, default=str)
+    )
 
-    journal = out / JOURNAL
-    done: dict[int, list] = {}
-    if resume and occupied(out):
-        try:
-            previous = json.loads((journal / "job.json").read_text(encoding="utf-8"))
-        except (OSError, ValueError):
-            raise SemgraspError(
-                f"{out} holds no interrupted synth run to resume (no {JOURNAL}/job.json: it "
-                "finished, or semgrasp synth did not make it); use --overwrite to replace it"
-            ) from None
-        changed = sorted(k for k in job.keys() | previous.keys() if previous.get(k) != job.get(k))
-        if changed:
-            raise SemgraspError(
-                f"cannot resume {out}: the interrupted run differs in {', '.join(changed)}; "
-                "use the same arguments, or --overwrite to start again"
-            )
-        remove_stale_temporaries(out)
-        for part_file in sorted((journal / "parts").glob("*.json")):
-            try:
-                done[int(part_file.stem)] = json.loads(part_file.read_text(encoding="utf-8"))
-            except (OSError, ValueError):
-                part_file.unlink()  # unreadable: that scene is made again
-        return done
-    (journal / "parts").mkdir(parents=True, exist_ok=True)
-    atomic_write_json(journal / "job.json", job)
-    return done
+
+def _write_image_sets(out: Path, parts, image_sets, val_fraction: float, seed: int) -> None:
+    """``OUT/ImageSets/Segmentation/<list>.txt``: the lists `image_sets` makes of the stems,
+    or train / val split by scene."""
+    if image_sets is None:
+        train, val = _scene_split(parts, val_fraction, seed)
+        lists = {"train": train, "val": val}
+    else:
+        lists = image_sets([stem for stem, _ in parts])
+    folder = out / "ImageSets" / "Segmentation"
+    for name, members in lists.items():
+        atomic_write_text(folder / f"{name}.txt", "".join(f"{stem}\n" for stem in members))
 
 
 def _generate(
@@ -469,28 +454,25 @@ def _generate(
 ) -> SynthSummary:
     import shutil
 
+    from semgrasp.core.journal import open_journal
     from semgrasp.core.parallel import parallel_map
     from semgrasp.datasets.formats import writer_class
 
     start = time.perf_counter()
     catalogue_path = None if catalogue is None else str(catalogue)
-    job = json.loads(
-        json.dumps(
-            {
-                "preset": asdict(spec),
-                "scenes": indices,
-                "seed": seed,
-                "size": list(size),
-                "val_fraction": val_fraction,
-                "catalogue": catalogue_path,
-                "preview": preview,
-                "validate_grasps": validate_grasps,
-                "record": dict(record or {}),
-            },
-            default=str,
-        )
+    job = _job(
+        spec,
+        indices,
+        seed=seed,
+        size=list(size),
+        val_fraction=val_fraction,
+        catalogue=catalogue_path,
+        preview=preview,
+        validate_grasps=validate_grasps,
+        record=dict(record or {}),
     )
-    done = _journal(out, job, resume)
+    parts_done = open_journal(out, JOURNAL, job, resume=resume, what="synth run", command="synth")
+    done = {int(index): parts for index, parts in parts_done.items()}
     class_names = load_catalogue(catalogue_path).label_names
     writer_names = ("voc", "coco")
     writers = {
@@ -523,14 +505,7 @@ def _generate(
     parts = [(stem, part) for index in indices for stem, part in done[index]]
     for name, writer in writers.items():
         writer.finish([(stem, part[name]) for stem, part in parts])
-    if image_sets is None:
-        train, val = _scene_split(parts, val_fraction, seed)
-        lists = {"train": train, "val": val}
-    else:
-        lists = image_sets([stem for stem, _ in parts])
-    folder = out / "ImageSets" / "Segmentation"
-    for name, members in lists.items():
-        atomic_write_text(folder / f"{name}.txt", "".join(f"{stem}\n" for stem in members))
+    _write_image_sets(out, parts, image_sets, val_fraction, seed)
     summary = SynthSummary(
         out=str(out),
         preset=spec.name,
