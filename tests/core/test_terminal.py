@@ -8,7 +8,8 @@ import pytest
 from PIL import Image
 
 from semgrasp.cli import main
-from semgrasp.core.terminal import SafeConsole, TerminalStream, shown
+from semgrasp.commands.console import SafeConsole
+from semgrasp.core.terminal import TerminalStream, shown
 
 TITLE = "\x1b]0;pwned\x07"  # sets the terminal window's title
 RED = "\x1b[31m"

@@ -152,7 +152,7 @@ def progress_bar(description: str, *, quiet: bool = False) -> Iterator[Callable[
         return
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeRemainingColumn
 
-    from semgrasp.core.terminal import SafeConsole
+    from semgrasp.commands.console import SafeConsole
 
     bar = Progress(
         "[progress.description]{task.description}",

@@ -44,9 +44,9 @@ def configure(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     import shlex
 
+    from semgrasp.commands.console import SafeConsole
     from semgrasp.core.errors import SemgraspError
     from semgrasp.core.records import make_record, write_record
-    from semgrasp.core.terminal import SafeConsole
     from semgrasp.datasets.convert_benchmark import run_benchmark
 
     fixtures = Path(args.fixtures)

@@ -35,10 +35,10 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from semgrasp.commands.console import SafeConsole
     from semgrasp.commands.sim_options import check_perturb
     from semgrasp.core.errors import SemgraspError
     from semgrasp.core.records import make_record, write_record
-    from semgrasp.core.terminal import SafeConsole
     from semgrasp.sim.label_benchmark import run_label_benchmark
 
     if args.scenes < 1 or args.sample < 1:

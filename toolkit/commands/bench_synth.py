@@ -33,8 +33,8 @@ def run(args: argparse.Namespace) -> int:
     from rich.table import Table
 
     from semgrasp.commands.arguments import parse_size
+    from semgrasp.commands.console import SafeConsole
     from semgrasp.core.records import make_record, write_record
-    from semgrasp.core.terminal import SafeConsole
     from semgrasp.sim.synth_benchmark import run_synth_benchmark
 
     height, width = parse_size(args.size)

@@ -42,9 +42,9 @@ def run(args: argparse.Namespace) -> int:
     from rich.table import Table
 
     from semgrasp.commands.arguments import backend_of, parse_size
+    from semgrasp.commands.console import SafeConsole
     from semgrasp.core.errors import SemgraspError
     from semgrasp.core.records import device_facts, make_record, write_record
-    from semgrasp.core.terminal import SafeConsole
     from semgrasp.sim.trials_benchmark import run_trials_benchmark
 
     methods = tuple(m for m in args.methods.split(",") if m)

@@ -211,8 +211,8 @@ def run_conversion(args: argparse.Namespace, **engine_options: Any) -> int:
     """Run the conversion the parsed `args` describe; `engine_options` go to `convert()`
     (``semgrasp augment`` passes its reader wrapper this way)."""
     from semgrasp.commands.arguments import progress_bar
+    from semgrasp.commands.console import SafeConsole
     from semgrasp.core.records import make_record, write_record
-    from semgrasp.core.terminal import SafeConsole
     from semgrasp.datasets.convert import convert
 
     read_options, write_options = collect_options(args)

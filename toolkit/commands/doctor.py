@@ -20,8 +20,8 @@ def configure(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     from rich.table import Table
 
+    from semgrasp.commands.console import SafeConsole
     from semgrasp.core.records import make_record, write_record
-    from semgrasp.core.terminal import SafeConsole
     from semgrasp.doctor import FAIL, checks_to_json, run_doctor
 
     console = SafeConsole()

@@ -110,7 +110,7 @@ def _print_classes(per_class: list[dict]) -> None:
     absent from both truth and prediction (excluded, not 0)."""
     from rich.table import Table
 
-    from semgrasp.core.terminal import SafeConsole
+    from semgrasp.commands.console import SafeConsole
 
     table = Table("class", "IoU %", "Acc %")
     for row in per_class:

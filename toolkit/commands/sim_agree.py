@@ -19,9 +19,9 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from semgrasp.commands.console import SafeConsole
     from semgrasp.core.errors import DataError, SemgraspError
     from semgrasp.core.records import make_record, read_record, write_record
-    from semgrasp.core.terminal import SafeConsole
     from semgrasp.sim.trial_runner import outcome_agreement
 
     if args.min_share is not None and not 0 <= args.min_share <= 1:

@@ -25,9 +25,9 @@ def run(args: argparse.Namespace) -> int:
     from rich.table import Table
 
     from semgrasp.commands.arguments import parse_size
+    from semgrasp.commands.console import SafeConsole
     from semgrasp.core.errors import SemgraspError
     from semgrasp.core.records import make_record, write_record
-    from semgrasp.core.terminal import SafeConsole
     from semgrasp.sim.camera_geometry import intrinsics
     from semgrasp.sim.hand_eye import BoardSpec, calibrate
     from semgrasp.sim.robot import DEFAULT_MOUNT

@@ -84,6 +84,7 @@ def run(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     from semgrasp.commands.arguments import backend_of, progress_bar
+    from semgrasp.commands.console import SafeConsole
     from semgrasp.commands.sim_options import (
         calibration_options,
         check_perturb,
@@ -93,7 +94,6 @@ def run(args: argparse.Namespace) -> int:
     from semgrasp.core.errors import SemgraspError
     from semgrasp.core.image_io import write_image
     from semgrasp.core.records import device_facts, make_record, write_record
-    from semgrasp.core.terminal import SafeConsole
     from semgrasp.pipelines.methods import METHODS, option_flag
     from semgrasp.sim.grasp_trials import GraspSettings, run_grasp_trials
 

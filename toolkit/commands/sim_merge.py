@@ -13,9 +13,9 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from semgrasp.commands.console import SafeConsole
     from semgrasp.core.errors import DataError, SemgraspError
     from semgrasp.core.records import make_record, read_record, write_record
-    from semgrasp.core.terminal import SafeConsole
     from semgrasp.sim import grasp_trials, viewpoint_trials
     from semgrasp.sim.trial_runner import merge_records
 

@@ -42,9 +42,9 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from semgrasp.commands.arguments import backend_of, progress_bar
+    from semgrasp.commands.console import SafeConsole
     from semgrasp.commands.sim_options import calibration_options, check_run_options, refuse_given
     from semgrasp.core.errors import SemgraspError
-    from semgrasp.core.terminal import SafeConsole
     from semgrasp.sim.trial_runner import draw_scene_set
     from semgrasp.sim.trial_scenes import write_scene_set
 
@@ -109,8 +109,8 @@ def run(args: argparse.Namespace) -> int:
 
 def _benchmark_scenes(args: argparse.Namespace) -> int:
     from semgrasp.commands.arguments import backend_of, progress_bar
+    from semgrasp.commands.console import SafeConsole
     from semgrasp.commands.sim_options import refuse_given
-    from semgrasp.core.terminal import SafeConsole
     from semgrasp.sim.benchmark import draw_benchmark_scenes
     from semgrasp.sim.trial_scenes import write_scene_set
 

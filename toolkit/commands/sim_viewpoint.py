@@ -74,6 +74,7 @@ def run(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     from semgrasp.commands.arguments import backend_of, progress_bar
+    from semgrasp.commands.console import SafeConsole
     from semgrasp.commands.sim_options import (
         calibration_options,
         check_run_options,
@@ -82,7 +83,6 @@ def run(args: argparse.Namespace) -> int:
     from semgrasp.core.errors import SemgraspError
     from semgrasp.core.image_io import write_image
     from semgrasp.core.records import device_facts, make_record, write_record
-    from semgrasp.core.terminal import SafeConsole
     from semgrasp.sim.viewpoint_trials import ViewpointSettings, run_viewpoint_trials
 
     shard, size = check_run_options(args)

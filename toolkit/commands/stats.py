@@ -27,8 +27,8 @@ def configure(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     from rich.table import Table
 
+    from semgrasp.commands.console import SafeConsole
     from semgrasp.core.records import make_record, write_record
-    from semgrasp.core.terminal import SafeConsole
     from semgrasp.datasets.stats import dataset_stats, write_bar_chart, write_csv
 
     console = SafeConsole(soft_wrap=True)

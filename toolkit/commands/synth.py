@@ -170,7 +170,7 @@ def _run_benchmark(args: argparse.Namespace) -> int:
 
 
 def _print_summary(summary) -> None:
-    from semgrasp.core.terminal import SafeConsole
+    from semgrasp.commands.console import SafeConsole
     from semgrasp.sim.grasp_validation import MAX_LABELS_PER_OBJECT
 
     validated = (

@@ -17,7 +17,7 @@ def run(args: argparse.Namespace) -> int:
 
     from rich.table import Table
 
-    from semgrasp.core.terminal import SafeConsole
+    from semgrasp.commands.console import SafeConsole
     from semgrasp.models.pretrained import zoo_dir, zoo_entries
 
     entries = zoo_entries(args.zoo)

@@ -5,17 +5,15 @@ A label, class name or manifest field can hold escape sequences (``ESC [ 31 m`` 
 direction overrides that reorder what a reader sees. Printed as they are, the terminal acts
 on them. `shown` writes each such character as its Python escape (``\\x1b``, ``\\u202e``);
 `TerminalStream` does it for everything written to standard output and error while a
-command runs (`semgrasp.cli.main`), and `SafeConsole` for rich's output, whose own styling
-sequences pass (they are not in the text it is given).
+command runs (`semgrasp.cli.main`), and `semgrasp.commands.console.SafeConsole` for rich's
+output, whose own styling sequences pass (they are not in the text it is given). No rich
+here: every command's start imports this module.
 """
 
 from __future__ import annotations
 
 import re
 from typing import Any
-
-from rich.console import Console
-from rich.segment import Segment
 
 from semgrasp.core.errors import printable
 
@@ -44,14 +42,3 @@ class TerminalStream:
 
     def __getattr__(self, name: str) -> Any:
         return getattr(self.rich_proxied_file, name)
-
-
-class SafeConsole(Console):
-    """A rich console whose text is `shown`: its own styles and cursor controls pass, what
-    it was given to print cannot act on the terminal."""
-
-    def _render_buffer(self, buffer) -> str:  # rich's one place that joins segments to text
-        return super()._render_buffer(
-            segment if segment.control else Segment(shown(segment.text), *segment[1:])
-            for segment in buffer
-        )
